@@ -1,0 +1,22 @@
+# biaxdem workflow: specimen -> compaction (3 scenarios) -> biaxial test -> tables -> figures.
+# Targets and options: README.md. Config: config/config.yaml, validated before any job runs.
+from snakemake.utils import validate
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "config/config.schema.yaml")
+
+
+include: "pipeline/rules/common.smk"
+include: "pipeline/rules/specimen.smk"
+include: "pipeline/rules/compaction.smk"
+include: "pipeline/rules/biaxial.smk"
+include: "pipeline/rules/analysis.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        all_targets(),

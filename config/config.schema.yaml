@@ -1,0 +1,247 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >
+  biaxdem workflow config (config/config.yaml). SI units: m, s, kg, N; 2D pressure N/m.
+  Every block is closed (additionalProperties: false): a misspelt key is an error.
+type: object
+additionalProperties: false
+required: [results_dir, seeds, specimen, material, membrane, servo, numerics, record, scenarios,
+           biaxial, figures, resources]
+
+$defs:
+  positive:
+    type: number
+    exclusiveMinimum: 0
+  length:                       # m
+    type: number
+    exclusiveMinimum: 0
+    maximum: 10.0
+  box:
+    type: object
+    additionalProperties: false
+    required: [left, right, bottom, top]
+    properties:
+      left: {type: number, minimum: -10.0, maximum: 10.0}
+      right: {type: number, minimum: -10.0, maximum: 10.0}
+      bottom: {type: number, minimum: -10.0, maximum: 10.0}
+      top: {type: number, minimum: -10.0, maximum: 10.0}
+  hold:                         # "at rest" stop: kinetic-energy fraction of its peak + times
+    type: object
+    additionalProperties: false
+    required: [kinetic_energy_fraction, min_time, max_time]
+    properties:
+      kinetic_energy_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      min_time: {type: number, minimum: 0, maximum: 100.0}
+      max_time: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+  pressure_stage:
+    type: object
+    additionalProperties: false
+    required: [pressure, ramp_time, hold]
+    properties:
+      pressure: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}     # N/m
+      ramp_time: {type: number, minimum: 0, maximum: 100.0}             # s
+      hold: {$ref: "#/$defs/hold"}
+  servo:                        # force-controlled walls
+    type: object
+    additionalProperties: false
+    required: [time, max_speed]
+    properties:
+      time: {type: number, exclusiveMinimum: 0, maximum: 10.0}          # s
+      max_speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}    # m/s
+  rule_resources:
+    type: object
+    additionalProperties: false
+    required: [threads, mem_mb, runtime]
+    properties:
+      threads: {type: integer, minimum: 1, maximum: 256}
+      mem_mb: {type: integer, minimum: 100, maximum: 4000000}
+      runtime: {type: integer, minimum: 1, maximum: 100000}           # minutes
+
+properties:
+  results_dir:
+    type: string
+    minLength: 1
+    description: folder under which every output is written
+  seeds:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0, maximum: 4294967295}
+
+  specimen:
+    type: object
+    additionalProperties: false
+    required: [n, box]
+    properties:
+      n: {type: integer, minimum: 1, maximum: 10000000}
+      box: {$ref: "#/$defs/box"}
+      grading:
+        description: >
+          sieve curve (solver/grading.py): percent passing by mass against real diameter,
+          scale factor and scaled radius cut; omitted = solver.specimen.default_grading()
+        type: object
+        additionalProperties: false
+        required: [diameter, percent_passing, scale_factor, radius_range]
+        properties:
+          diameter:
+            type: array
+            minItems: 2
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0}      # m
+          percent_passing:
+            type: array
+            minItems: 2
+            items: {type: number, minimum: 0, maximum: 100}               # %
+          scale_factor: {type: number, exclusiveMinimum: 0, maximum: 1000.0}
+          radius_range:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0}      # m
+
+  material:
+    type: object
+    additionalProperties: false
+    required: [density, thickness, normal_stiffness, tangential_stiffness, normal_damping,
+               tangential_damping, friction, clip_normal_force]
+    properties:
+      density: {type: number, exclusiveMinimum: 0, maximum: 1.0e+5}          # kg/m^3
+      thickness: {type: number, exclusiveMinimum: 0, maximum: 100.0}        # m
+      normal_stiffness: {type: number, exclusiveMinimum: 0, maximum: 1.0e+12}       # N/m
+      tangential_stiffness: {type: number, minimum: 0, maximum: 1.0e+12}          # N/m
+      normal_damping: {type: number, minimum: 0, maximum: 1.0e+7}            # 1/s
+      tangential_damping: {type: number, minimum: 0, maximum: 1.0e+7}        # 1/s
+      friction:
+        type: object
+        additionalProperties: false
+        required: [particle_particle, particle_wall, particle_membrane]
+        properties:
+          particle_particle: {type: number, minimum: 0, maximum: 10.0}
+          particle_wall: {type: number, minimum: 0, maximum: 10.0}
+          particle_membrane: {type: number, minimum: 0, maximum: 10.0}
+      clip_normal_force: {type: boolean}
+
+  membrane:
+    type: object
+    additionalProperties: false
+    required: [radius, spacing, bond_stiffness, bond_damping, density]
+    properties:
+      radius: {$ref: "#/$defs/length"}
+      spacing: {$ref: "#/$defs/length"}
+      bond_stiffness: {type: number, exclusiveMinimum: 0, maximum: 1.0e+12}   # N/m
+      bond_damping: {type: number, minimum: 0, maximum: 1.0e+7}            # 1/s
+      density: {type: number, exclusiveMinimum: 0, maximum: 1.0e+5}          # kg/m^3
+
+  servo: {$ref: "#/$defs/servo"}
+
+  numerics:
+    type: object
+    additionalProperties: false
+    required: [integrator, time_step, allow_large_time_step, neighbour_skin, guards,
+               checkpoint_every_steps]
+    properties:
+      integrator:
+        type: object
+        additionalProperties: false
+        required: [name]
+        properties:
+          name: {enum: [verlet, gear5]}
+          alpha0: {enum: [0.1875, 0.15]}
+      time_step: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}    # s
+      allow_large_time_step: {type: boolean}
+      neighbour_skin: {type: number, exclusiveMinimum: 0, maximum: 1.0}  # m
+      guards:
+        type: object
+        additionalProperties: false
+        required: [max_overlap_fraction, energy_growth_fraction]
+        properties:
+          max_overlap_fraction: {type: number, exclusiveMinimum: 0, maximum: 2.0}
+          energy_growth_fraction: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+      checkpoint_every_steps: {type: integer, minimum: 1}
+
+  record:
+    type: object
+    additionalProperties: false
+    required: [every_steps, snapshot_displacements]
+    properties:
+      every_steps: {type: integer, minimum: 1, maximum: 100000000}
+      snapshot_displacements:
+        type: array
+        items: {type: number, exclusiveMinimum: 0, maximum: 1.0}         # m
+      snapshot_times:
+        type: array
+        default: []
+        items: {type: number, minimum: 0, maximum: 1000.0}               # s
+
+  scenarios:
+    type: object
+    additionalProperties: false
+    required: [walls, membrane, combined]
+    properties:
+      walls:
+        type: object
+        additionalProperties: false
+        required: [speeds, displacement]
+        properties:
+          speeds:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 100.0}   # m/s
+          displacement: {type: number, exclusiveMinimum: 0, maximum: 1.0}   # m
+      membrane: {$ref: "#/$defs/pressure_stage"}
+      combined:
+        type: object
+        additionalProperties: false
+        required: [speed, displacement, pressure, ramp_time, hold]
+        properties:
+          speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}     # m/s
+          displacement: {type: number, exclusiveMinimum: 0, maximum: 1.0}   # m
+          pressure: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}  # N/m
+          ramp_time: {type: number, minimum: 0, maximum: 100.0}          # s
+          hold: {$ref: "#/$defs/hold"}
+
+  biaxial:
+    type: object
+    additionalProperties: false
+    required: [pressure, isotropic_hold, inertial_number, max_axial_strain, analysis]
+    properties:
+      walls_speeds:
+        description: scenario-1 speeds (m/s) whose specimens get a biaxial test; omitted = all
+        type: array
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+      pressure: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}      # N/m
+      servo:
+        description: servo of the force-controlled walls in the biaxial test (omitted = servo)
+        $ref: "#/$defs/servo"
+      isotropic_hold: {$ref: "#/$defs/hold"}
+      inertial_number: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+      max_axial_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      record_every_steps: {type: integer, minimum: 1, maximum: 100000000}
+      analysis:
+        type: object
+        additionalProperties: false
+        required: [residual_fraction, dilatancy_window]
+        properties:
+          residual_fraction: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+          dilatancy_window: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+
+  figures:
+    type: object
+    additionalProperties: false
+    required: [seed, reference_speed, network_displacement, dpi]
+    properties:
+      seed: {type: integer, minimum: 0}
+      reference_speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}   # m/s
+      network_displacement: {type: number, exclusiveMinimum: 0, maximum: 1.0}   # m
+      dpi: {type: integer, minimum: 20, maximum: 1200}
+
+  resources:
+    type: object
+    additionalProperties: false
+    required: [specimen, compact, biaxial, aggregate, figures]
+    properties:
+      specimen: {$ref: "#/$defs/rule_resources"}
+      compact: {$ref: "#/$defs/rule_resources"}
+      biaxial: {$ref: "#/$defs/rule_resources"}
+      aggregate: {$ref: "#/$defs/rule_resources"}
+      figures: {$ref: "#/$defs/rule_resources"}

@@ -1,0 +1,99 @@
+# biaxdem: the paper's study (Markauskas & Kacianauskas 2006; docs in README.md).
+# SI units throughout: m, s, kg, N; a 2D "pressure" is a force per length, N/m.
+# Validated against config/config.schema.yaml before any job runs.
+
+results_dir: results          # every output goes under this folder
+seeds: [0, 1, 2]              # replicate specimens (one specimen store per seed)
+
+specimen:                     # STUDY section 1 and 6; passed to solver.specimen.generate_specimen
+  n: 2658                     # number of disks
+  box: {left: 0.0, right: 0.05, bottom: 0.0, top: 0.10}   # m, 5 cm x 10 cm
+  grading:                    # solver.grading.DEFAULT_GRADING (log-normal, Cu = 2, d50 = 0.258 mm)
+    diameter: [1.0e-4, 1.25e-4, 1.6e-4, 2.0e-4, 2.5e-4, 3.15e-4, 4.0e-4, 5.0e-4, 6.3e-4,
+               8.0e-4, 1.0e-3, 1.25e-3, 1.6e-3, 2.0e-3, 2.5e-3]   # real sieve diameter, m
+    percent_passing: [1.79, 5.43, 14.5, 28.64, 47.22, 67.08, 83.42, 92.86, 97.6, 99.39,
+                      99.87, 99.98, 100.0, 100.0, 100.0]           # % by mass finer
+    scale_factor: 4.0         # DEM diameter = 4 x real diameter
+    radius_range: [5.0e-4, 3.5e-3]   # kept scaled radii, m
+
+material:                     # Table 1
+  density: 2600.0             # kg/m^3
+  thickness: 1.0              # m ("unit thickness")
+  normal_stiffness: 1.5e+6     # N/m
+  tangential_stiffness: 1.0e+6 # N/m
+  normal_damping: 500.0       # 1/s
+  tangential_damping: 500.0   # 1/s
+  friction: {particle_particle: 0.5, particle_wall: 0.0, particle_membrane: 0.0}
+  clip_normal_force: true
+
+membrane:                     # flexible membrane chains (STUDY section 3)
+  radius: 5.0e-4              # m
+  spacing: 5.0e-4             # m, centre spacing (< 2 (r_m + r_min) = 2 mm)
+  bond_stiffness: 1.5e+6       # N/m
+  bond_damping: 500.0         # 1/s (as gamma_n)
+  density: 2600.0             # kg/m^3
+
+servo:                        # force-controlled walls (docs/scene.md)
+  time: 1.0e-3                # s, servo relaxation time
+  max_speed: 0.05             # m/s
+
+numerics:
+  integrator: {name: gear5, alpha0: 0.1875}   # the paper's 5th-order Gear; alpha0 = 3/16
+  time_step: 1.0e-7           # s, the paper's (dt_c/10 is about 7e-6 s for r_min = 0.5 mm)
+  allow_large_time_step: false
+  neighbour_skin: 1.0e-4      # m
+  guards: {max_overlap_fraction: 0.5, energy_growth_fraction: 0.2}
+  checkpoint_every_steps: 200000
+
+record:
+  every_steps: 1000           # time-series sample interval (1e-4 s at dt = 1e-7 s)
+  snapshot_displacements: [1.0e-3]   # m, bottom-wall displacement of the force networks (Fig 6, 10)
+  snapshot_times: []          # s
+
+scenarios:                    # STUDY section 4
+  walls:                      # scenario 1: four rigid walls inward at v until each moved u
+    speeds: [0.50, 0.20, 0.05, 0.01]   # m/s
+    displacement: 3.0e-3      # m
+  membrane:                   # scenario 2: membranes at once, pressure ramp, hold until at rest
+    pressure: 5000.0          # N/m
+    ramp_time: 0.4            # s, linear ramp 0 -> pressure
+    hold:                     # "at rest": E_kin,trans < fraction * its peak, times after the ramp
+      kinetic_energy_fraction: 1.0e-4
+      min_time: 0.05          # s
+      max_time: 1.0           # s
+  combined:                   # scenario 3: walls at v to u, then membranes + ramp + hold
+    speed: 0.01               # m/s
+    displacement: 1.8e-3      # m
+    pressure: 5000.0          # N/m
+    ramp_time: 0.4            # s
+    hold:
+      kinetic_energy_fraction: 1.0e-4
+      min_time: 0.05          # s
+      max_time: 1.0           # s
+
+biaxial:                      # on every compacted specimen (walls_speeds filters scenario 1)
+  walls_speeds: [0.50, 0.20, 0.05, 0.01]   # m/s, which scenario-1 specimens are tested
+  pressure: 5000.0            # N/m, isotropic and lateral pressure
+  isotropic_hold:             # isotropic stage at the pressure until at rest
+    kinetic_energy_fraction: 1.0e-4
+    min_time: 0.02            # s
+    max_time: 0.5             # s
+  inertial_number: 1.0e-3     # I = eps_dot d50 sqrt(rho t / p): sets the axial wall speed
+  max_axial_strain: 0.15      # shear stage ends at this axial strain
+  record_every_steps: 1000
+  analysis:
+    residual_fraction: 0.2    # residual phi = mean over the last 20 % of the axial strain
+    dilatancy_window: 0.01    # +- axial strain around the peak for d eps_v / d eps_a
+
+figures:
+  seed: 0                     # the specimen drawn in the single-run figures
+  reference_speed: 0.01       # m/s, the scenario-1 run compared with scenarios 2 and 3
+  network_displacement: 1.0e-3   # m, must be one of record.snapshot_displacements
+  dpi: 150
+
+resources:                    # per rule: threads, memory (MB), run time (minutes)
+  specimen: {threads: 1, mem_mb: 2000, runtime: 30}
+  compact: {threads: 2, mem_mb: 4000, runtime: 1440}
+  biaxial: {threads: 2, mem_mb: 4000, runtime: 1440}
+  aggregate: {threads: 2, mem_mb: 8000, runtime: 60}
+  figures: {threads: 1, mem_mb: 4000, runtime: 60}

@@ -1,0 +1,89 @@
+# biaxdem quick check: the whole chain on a small specimen, a few minutes on 2 cores.
+#   snakemake --cores 2 --configfile config/quick.yaml
+# About 300 disks of the paper's grading in a box of 1/3 the paper's size (1.7 cm x 3.4 cm,
+# 2658 * (1.7 * 3.4) / (5 * 10) = 307 disks), so the initial area fraction stays near 0.70.
+# Displacements scale with the box (3 mm -> 1 mm, 1.8 mm -> 0.6 mm); stages are short and the
+# time step is just under the solver's dt_c/10 (dt_c = 3.7e-5 s, set by the membrane chain's
+# highest mode; grains alone give 7.4e-5 s), so allow_large_time_step stays false.
+# Given with --configfile it overrides config/config.yaml key by key: every key is set here
+# except specimen.grading, which stays the study's.
+
+results_dir: results/quick
+seeds: [0]
+
+specimen:
+  n: 307
+  box: {left: 0.0, right: 0.017, bottom: 0.0, top: 0.034}
+
+material:
+  density: 2600.0
+  thickness: 1.0
+  normal_stiffness: 1.5e+6
+  tangential_stiffness: 1.0e+6
+  normal_damping: 500.0
+  tangential_damping: 500.0
+  friction: {particle_particle: 0.5, particle_wall: 0.0, particle_membrane: 0.0}
+  clip_normal_force: true
+
+membrane:
+  radius: 5.0e-4
+  spacing: 5.0e-4
+  bond_stiffness: 1.5e+6
+  bond_damping: 500.0
+  density: 2600.0
+
+servo:
+  time: 1.0e-3
+  max_speed: 0.05
+
+numerics:
+  integrator: {name: verlet}
+  time_step: 3.0e-6
+  allow_large_time_step: false
+  neighbour_skin: 1.0e-4
+  guards: {max_overlap_fraction: 0.5, energy_growth_fraction: 0.2}
+  checkpoint_every_steps: 20000
+
+record:
+  every_steps: 20
+  snapshot_displacements: [3.3e-4]
+  snapshot_times: []
+
+scenarios:
+  walls:
+    speeds: [0.20, 0.05]
+    displacement: 1.0e-3
+  membrane:
+    pressure: 5000.0
+    ramp_time: 0.05
+    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.05}
+  combined:
+    speed: 0.05
+    displacement: 0.6e-3
+    pressure: 5000.0
+    ramp_time: 0.05
+    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.05}
+
+biaxial:
+  walls_speeds: [0.05]
+  pressure: 5000.0
+  isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.005, max_time: 0.05}
+  inertial_number: 1.0e-2
+  max_axial_strain: 0.05
+  record_every_steps: 20
+  analysis:
+    residual_fraction: 0.2
+    dilatancy_window: 0.01
+
+figures:
+  seed: 0
+  reference_speed: 0.05
+  network_displacement: 3.3e-4
+  dpi: 80
+
+resources:
+  specimen: {threads: 1, mem_mb: 1000, runtime: 10}
+  compact: {threads: 1, mem_mb: 2000, runtime: 30}
+  biaxial: {threads: 1, mem_mb: 2000, runtime: 30}
+  aggregate: {threads: 2, mem_mb: 2000, runtime: 10}
+  figures: {threads: 1, mem_mb: 2000, runtime: 10}

@@ -1,0 +1,19 @@
+"""Rule aggregate: tables from every compaction and biaxial run store (dask, threads)."""
+
+import sys
+
+log = open(snakemake.log[0], "w")  # noqa: F821
+sys.stderr = sys.stdout = log
+
+from pipeline.aggregate import aggregate, write_tables  # noqa: E402
+
+params = snakemake.params.aggregate  # noqa: F821
+tables = aggregate(
+    list(snakemake.input.compaction),  # noqa: F821
+    list(snakemake.input.biaxial),  # noqa: F821
+    threads=snakemake.threads,  # noqa: F821
+    snapshot_displacement=params["snapshot_displacement"],
+    residual_fraction=params["analysis"]["residual_fraction"],
+    dilatancy_window=params["analysis"]["dilatancy_window"],
+)
+write_tables(tables, dict(snakemake.output.items()))  # noqa: F821

@@ -1,0 +1,18 @@
+"""Rule biaxial_run: biaxial test on one compacted store (scene built from the store)."""
+
+import os
+import sys
+
+log = open(snakemake.log[0], "w")  # noqa: F821
+sys.stderr = sys.stdout = log
+os.environ.setdefault("NUMBA_NUM_THREADS", str(snakemake.threads))  # noqa: F821
+
+from pipeline.runs import run_biaxial  # noqa: E402
+
+run_biaxial(
+    snakemake.params.config,  # noqa: F821
+    snakemake.wildcards.scenario,  # noqa: F821
+    snakemake.input.compacted,  # noqa: F821
+    snakemake.output.scene,  # noqa: F821
+    snakemake.output.store,  # noqa: F821
+)

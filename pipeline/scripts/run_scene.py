@@ -1,0 +1,12 @@
+"""Rule compact: run one compaction scene (built from the config in params) into a store."""
+
+import os
+import sys
+
+log = open(snakemake.log[0], "w")  # noqa: F821
+sys.stderr = sys.stdout = log
+os.environ.setdefault("NUMBA_NUM_THREADS", str(snakemake.threads))  # noqa: F821
+
+from pipeline.runs import run  # noqa: E402
+
+run(snakemake.params.scene, snakemake.output.scene, snakemake.output.store)  # noqa: F821

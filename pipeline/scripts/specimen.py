@@ -1,0 +1,10 @@
+"""Rule specimen: generate one specimen store (solver.specimen)."""
+
+import sys
+
+log = open(snakemake.log[0], "w")  # noqa: F821
+sys.stderr = sys.stdout = log
+
+from pipeline.runs import make_specimen  # noqa: E402
+
+make_specimen(snakemake.params.specimen, snakemake.output.store)  # noqa: F821

@@ -1,0 +1,43 @@
+"""Command line: ``python -m solver run SCENE.yaml OUT.zarr``."""
+
+import argparse
+import json
+import sys
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m solver", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scene file and write its zarr store")
+    run.add_argument("scene", help="scene file (YAML or JSON)")
+    run.add_argument("out", help="output zarr store (directory)")
+    run.add_argument(
+        "--no-resume",
+        action="store_true",
+        help="start afresh even if a partial store with a checkpoint exists",
+    )
+    run.add_argument("--progress", choices=["auto", "bar", "log", "none"], default=None)
+    sub.add_parser("validate", help="validate a scene file").add_argument("scene")
+    args = parser.parse_args(argv)
+
+    from .run import UnstableRunError, run_scene
+    from .scene import SceneError, load_scene
+
+    try:
+        if args.command == "validate":
+            load_scene(args.scene)
+            print(f"{args.scene}: valid")
+            return 0
+        summary = run_scene(args.scene, args.out, resume=not args.no_resume, progress=args.progress)
+    except SceneError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except UnstableRunError as exc:
+        print(f"error: {exc}\nthe store {args.out} holds the run up to that point", file=sys.stderr)
+        return 3
+    print(json.dumps({k: v for k, v in summary.items() if k != "stages"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,172 @@
+"""Cell list and Verlet neighbour list (CSR) with tangential history carried across rebuilds.
+
+The list holds every pair (i, j > i) whose surface gap is below ``skin``; it stays valid
+until some particle has moved more than ``skin / 2`` since the build. Cells are squares of
+side ``2 r_max + skin``, so the search is exact for any radius ratio; its cost grows with
+(r_max / r_mean)^2 because every cell is sized for the largest disk (at 1:7 a cell holds
+about 30 disks at the study's packing, at 1:20 several hundred).
+
+Pairs of two non-grain particles (membrane-membrane) are left out: chain neighbours interact
+through their bonds only.
+"""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def _cell_grid(position, radius, skin):
+    n = position.shape[0]
+    cell_size = 2.0 * radius.max() + skin
+    xmin = position[:, 0].min()
+    ymin = position[:, 1].min()
+    xmax = position[:, 0].max()
+    ymax = position[:, 1].max()
+    nx = max(1, min(int((xmax - xmin) / cell_size) + 1, 1 << 15))
+    ny = max(1, min(int((ymax - ymin) / cell_size) + 1, 1 << 15))
+    cell_of = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cx = int((position[i, 0] - xmin) / cell_size)
+        cy = int((position[i, 1] - ymin) / cell_size)
+        cx = min(max(cx, 0), nx - 1)
+        cy = min(max(cy, 0), ny - 1)
+        cell_of[i] = cy * nx + cx
+    cell_start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
+        cell_start[cell_of[i] + 1] += 1
+    for c in range(nx * ny):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    cell_members = np.empty(n, dtype=np.int64)
+    for i in range(n):  # ascending i inside each cell
+        cell_members[fill[cell_of[i]]] = i
+        fill[cell_of[i]] += 1
+    return nx, ny, cell_of, cell_start, cell_members
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _is_candidate(i, j, position, radius, kind, skin):
+    if kind[i] != 0 and kind[j] != 0:
+        return False
+    dx = position[i, 0] - position[j, 0]
+    dy = position[i, 1] - position[j, 1]
+    reach = radius[i] + radius[j] + skin
+    return dx * dx + dy * dy < reach * reach
+
+
+@njit(cache=True, error_model="numpy")
+def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour, old_spring):
+    """Build the CSR Verlet list and carry the tangential springs of surviving pairs over.
+
+    position [n, 2] m, radius [n] m, kind [n] (0 grain, 1 membrane), skin m;
+    old_start [n+1], old_neighbour [p], old_spring [p] m: the previous list (may be empty,
+    ``old_start`` of length 1 then). Returns ``(start [n+1], neighbour [p'], spring [p'])``:
+    the neighbours j > i of particle i are ``neighbour[start[i]:start[i+1]]``, ascending.
+    Indices are uint64: numba then skips the negative-index wraparound test on every load,
+    which costs a third of the time of the pair loop.
+    """
+    n = position.shape[0]
+    old_start = old_start.astype(np.int64)
+    old_neighbour = old_neighbour.astype(np.int64)
+    nx, ny, cell_of, cell_start, cell_members = _cell_grid(position, radius, skin)
+    count = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        cx = cell_of[i] % nx
+        cy = cell_of[i] // nx
+        c = 0
+        for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
+                cell = oy * nx + ox
+                for k in range(cell_start[cell], cell_start[cell + 1]):
+                    j = cell_members[k]
+                    if j > i and _is_candidate(i, j, position, radius, kind, skin):
+                        c += 1
+        count[i + 1] = c
+    for i in range(n):
+        count[i + 1] += count[i]
+    start = count
+    neighbour = np.empty(start[n], dtype=np.int64)
+    for i in range(n):
+        cx = cell_of[i] % nx
+        cy = cell_of[i] // nx
+        w = start[i]
+        for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
+                cell = oy * nx + ox
+                for k in range(cell_start[cell], cell_start[cell + 1]):
+                    j = cell_members[k]
+                    if j > i and _is_candidate(i, j, position, radius, kind, skin):
+                        # insertion keeps each row sorted: rows are short
+                        p = w
+                        while p > start[i] and neighbour[p - 1] > j:
+                            neighbour[p] = neighbour[p - 1]
+                            p -= 1
+                        neighbour[p] = j
+                        w += 1
+    spring = np.zeros(start[n], dtype=np.float64)
+    if old_start.shape[0] == n + 1:
+        for i in range(n):
+            a = old_start[i]
+            a_end = old_start[i + 1]
+            for b in range(start[i], start[i + 1]):
+                j = neighbour[b]
+                while a < a_end and old_neighbour[a] < j:
+                    a += 1
+                if a < a_end and old_neighbour[a] == j:
+                    spring[b] = old_spring[a]
+    return start.astype(np.uint64), neighbour.astype(np.uint64), spring
+
+
+@njit(cache=True, error_model="numpy")
+def all_pairs_in_reach(position, radius, kind, skin):
+    """Reference O(n^2) search: every pair (i < j) with surface gap below ``skin`` [m].
+
+    Returns an [p, 2] int64 array sorted by (i, j). Used by tests to check the cell list.
+    """
+    n = position.shape[0]
+    count = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            if _is_candidate(i, j, position, radius, kind, skin):
+                count += 1
+    pairs = np.empty((count, 2), dtype=np.int64)
+    count = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            if _is_candidate(i, j, position, radius, kind, skin):
+                pairs[count, 0] = i
+                pairs[count, 1] = j
+                count += 1
+    return pairs
+
+
+@njit(cache=True, error_model="numpy")
+def build_wall_candidates(position, radius, wall_position, wall_active, skin):
+    """Particles whose surface is within ``skin`` [m] of an active wall, ascending.
+
+    position [n, 2] m, radius [n] m, wall_position [4] (left, right, bottom, top line), m.
+    Valid while no particle and no wall has moved more than skin / 2 since the build.
+    """
+    n = position.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        x = position[i, 0]
+        y = position[i, 1]
+        reach = radius[i] + skin
+        near = (
+            (wall_active[0] == 1 and x - wall_position[0] < reach)
+            or (wall_active[1] == 1 and wall_position[1] - x < reach)
+            or (wall_active[2] == 1 and y - wall_position[2] < reach)
+            or (wall_active[3] == 1 and wall_position[3] - y < reach)
+        )
+        if near:
+            keep[i] = True
+            count += 1
+    out = np.empty(count, dtype=np.uint64)
+    k = 0
+    for i in range(n):
+        if keep[i]:
+            out[k] = i
+            k += 1
+    return out

@@ -1,0 +1,120 @@
+"""Containers the kernels take: named tuples of arrays (structure of arrays, SI, float64).
+
+Named tuples keep kernel signatures readable and are cached by numba like plain arrays.
+Degrees of freedom are stored as ``[n, 3]`` arrays: (x, y, theta) in m, m, rad.
+"""
+
+from collections import namedtuple
+
+Particles = namedtuple(
+    "Particles",
+    [
+        "position",  # [n, 3] x, y (m), rotation angle (rad)
+        "velocity",  # [n, 3] vx, vy (m/s), angular velocity (rad/s)
+        "acceleration",  # [n, 3] m/s^2, rad/s^2 (velocity Verlet)
+        "gear",  # [6, n, 3] scaled derivatives dt^k x^(k) / k! (Gear; [6, 0, 3] otherwise)
+        "step_velocity",  # [n, 3] mean velocity over the current step (Gear; Verlet uses velocity)
+        "eval_velocity",  # [n, 3] velocity at which the forces are evaluated
+        "force",  # [n, 3] Fx, Fy (N), torque (N m)
+        "applied_force",  # [n, 2] pressure force on membrane particles at the last evaluation, N
+        "radius",  # [n] m
+        "mass",  # [n] kg
+        "inertia",  # [n] kg m^2
+        "inverse_mass",  # [n, 3] 1/m, 1/m, 1/I
+        "kind",  # [n] int64, 0 grain, 1 membrane
+        "reference_position",  # [n, 2] positions at the last neighbour-list build, m
+    ],
+)
+
+Neighbours = namedtuple(
+    "Neighbours",
+    [
+        "start",  # [n+1] CSR row starts
+        "neighbour",  # [p] j > i
+        "spring",  # [p] tangential spring elongation, m
+        "normal_force",  # [p] last normal force, N (0 when not in contact)
+        "tangential_force",  # [p] last tangential force, N
+        "wall_candidate",  # [m] particles within the skin of an active wall at the build
+        "wall_reference",  # [4] wall positions at the build, m
+    ],
+)
+
+Walls = namedtuple(
+    "Walls",
+    [
+        "position",  # [4] line coordinate of left, right, bottom, top, m
+        "origin",  # [4] position at the start of the run, m
+        "inward_velocity",  # [4] current inward speed, m/s
+        "mode",  # [4] int64: 0 fixed, 1 velocity, 2 force
+        "active",  # [4] int64: 1 wall present, 0 removed (replaced by a membrane)
+        "speed",  # [4] prescribed inward speed, m/s (velocity mode)
+        "max_displacement",  # [4] inward displacement at which a velocity wall stops, m
+        "servo_time",  # [4] relaxation time of the force servo, s
+        "servo_max_speed",  # [4] bound on the servo speed, m/s
+        "force",  # [4] normal force the specimen exerts on the wall, N
+        "tangential_force",  # [4] tangential force of the wall on the specimen, N
+        "contacts",  # [4] int64, particles touching the wall
+        "target_force",  # [4] servo target p(t) L(t), N
+        "spring",  # [n, 4] tangential springs of particle-wall contacts, m
+        "normal_force_pair",  # [n, 4] N
+        "tangential_force_pair",  # [n, 4] N
+    ],
+)
+
+Membranes = namedtuple(
+    "Membranes",
+    [
+        "bond_i",  # [b] int64
+        "bond_j",  # [b] int64
+        "rest_length",  # [b] m
+        "chain_first",  # [c] index of the bottom particle of each chain
+        "chain_last",  # [c] index of the top particle of each chain (contiguous range)
+        "orientation",  # [c] -1.0 left chain (inward is +x), +1.0 right chain
+        "end_reaction",  # [c, 2] vertical force the bottom/top wall exerts on the chain end, N
+    ],
+)
+
+Material = namedtuple(
+    "Material",
+    [
+        "normal_stiffness",  # k_n, N/m
+        "tangential_stiffness",  # k_t, N/m
+        "normal_damping",  # gamma_n, 1/s
+        "tangential_damping",  # gamma_t, 1/s
+        "friction_particle_particle",  # mu
+        "friction_particle_membrane",
+        "friction_particle_wall",
+        "clip_normal_force",  # 1.0: F_n >= 0
+        "gravity_x",  # m/s^2
+        "gravity_y",
+        "thickness",  # m
+        "bond_stiffness",  # membrane bond, N/m
+        "bond_damping",  # membrane bond, 1/s
+        "membrane_radius",  # m
+    ],
+)
+
+Control = namedtuple(
+    "Control",
+    [
+        "time_step",  # s
+        "integrator",  # VERLET or GEAR5
+        "gear_alpha0",  # 3/16 or 3/20
+        "skin",  # neighbour-list skin, m
+        "max_overlap_fraction",  # guard: overlap / smaller radius
+        "has_gravity",  # bool
+        "has_membrane",  # bool
+        "has_friction",  # bool
+        "stage_start_time",  # s, origin of the pressure table
+        "pressure_time",  # [k] s, stage time
+        "pressure_value",  # [k] N/m
+    ],
+)
+
+# integer codes
+VERLET, GEAR5 = 0, 1
+FIXED, VELOCITY, FORCE = 0, 1, 2
+LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
+
+# status codes returned by the time loop
+RUNNING, DONE, REBUILD, OVERLAP, NONFINITE = 0, 1, 2, 3, 4

@@ -1,0 +1,190 @@
+"""The time loop: one kernel that advances the whole scene by up to ``n_steps`` steps.
+
+It is put together from the components a scene has: gravity, friction and membrane work is
+skipped entirely (``control.has_*``) when the scene has none. The loop returns early, in the
+middle of a step, when the neighbour list must be rebuilt (the caller rebuilds it and calls
+again with ``mid_step=True``), or when a guard trips.
+"""
+
+import numpy as np
+from numba import njit
+
+from .forces import pair_forces, wall_forces
+from .integrators import gear_correct, gear_predict, verlet_correct, verlet_predict
+from .membrane import bond_forces, chain_end_reactions, constrain_chain_ends, pressure_forces
+from .state import DONE, NONFINITE, OVERLAP, REBUILD, VERLET
+from .walls import move_walls, table_value, wall_work_end
+
+# accumulator slots
+WORK, DISSIPATED, TIME = 0, 1, 2
+# status slots: code, steps completed, particle, (unused)
+CODE, STEPS, PARTICLE = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def _drift_check(position, reference, limit2):
+    """-1 if every particle is within sqrt(limit2) of its reference position; else the first
+    particle that is not (NaN counts as not), for a rebuild or a non-finite stop."""
+    for i in range(position.shape[0]):
+        dx = position[i, 0] - reference[i, 0]
+        dy = position[i, 1] - reference[i, 1]
+        if not dx * dx + dy * dy <= limit2:
+            return i
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _walls_drifted(walls, reference, limit):
+    for w in range(4):
+        if walls.active[w] == 1 and abs(walls.position[w] - reference[w]) > limit:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate_forces(
+    particles, neighbours, walls, membranes, material, control, pressure, step_velocity
+):
+    """Forces and torques on every particle at the current (predicted) state.
+
+    ``step_velocity`` [n, 3]: mean velocity over the step (increments tangential springs and
+    gives the work of applied forces; zeros for an evaluation without a step).
+    Adds gravity, contacts, walls and, with membranes, bonds, pressure ``pressure`` [N/m] and
+    the chain-end reactions. Returns (work done on the specimen by gravity, pressure and
+    walls over this step [J] -- the walls' second trapezoidal half --, energy dissipated [J],
+    largest overlap ratio, the particle with it).
+    """
+    dt = control.time_step
+    position = particles.position
+    force = particles.force
+    mass = particles.mass
+    force.reshape(-1)[:] = 0.0
+    work = 0.0
+    if control.has_gravity:
+        gx = material.gravity_x
+        gy = material.gravity_y
+        for i in range(position.shape[0]):
+            force[i, 0] += mass[i] * gx
+            force[i, 1] += mass[i] * gy
+            work += dt * mass[i] * (gx * step_velocity[i, 0] + gy * step_velocity[i, 1])
+    lost, worst, culprit = pair_forces(particles, neighbours, material, dt, step_velocity)
+    lost_wall, worst_wall, culprit_wall = wall_forces(
+        particles, walls, neighbours.wall_candidate, material, dt, step_velocity
+    )
+    lost += lost_wall
+    if worst_wall > worst:
+        worst = worst_wall
+        culprit = culprit_wall
+    if control.has_membrane:
+        lost += bond_forces(particles, membranes, material, dt)
+        work += pressure_forces(
+            particles, membranes, pressure, material.thickness, step_velocity, dt
+        )
+        chain_end_reactions(particles, membranes)
+        for c in range(membranes.chain_first.shape[0]):
+            first = membranes.chain_first[c]
+            last = membranes.chain_last[c]
+            work += dt * membranes.end_reaction[c, 0] * step_velocity[first, 1]
+            work += dt * membranes.end_reaction[c, 1] * step_velocity[last, 1]
+    work += wall_work_end(walls, dt)
+    return work, lost, worst, culprit
+
+
+@njit(cache=True, error_model="numpy")
+def advance(
+    n_steps,
+    particles,
+    neighbours,
+    walls,
+    membranes,
+    material,
+    control,
+    accumulators,
+    status,
+    mid_step,
+):
+    """Advance by ``n_steps`` time steps of ``control.time_step`` [s].
+
+    ``accumulators`` [3]: work done on the specimen by walls, pressure and gravity [J],
+    energy dissipated [J], simulated time [s]; updated in place. ``status`` [4] int64 is set
+    to (code, steps completed, particle, 0) with code DONE, REBUILD (positions already
+    predicted for the next step: rebuild and call again with ``mid_step=True``), OVERLAP
+    (an overlap above ``control.max_overlap_fraction`` of the smaller radius) or NONFINITE.
+    Returns the largest overlap ratio of the last step.
+    """
+    dt = control.time_step
+    verlet = control.integrator == VERLET
+    limit2 = 0.25 * control.skin * control.skin
+    position = particles.position
+    force = particles.force
+    # Verlet's half-step velocity is the step's mean velocity; Gear keeps its own
+    step_velocity = particles.velocity if verlet else particles.step_velocity
+    worst = 0.0
+    for s in range(n_steps):
+        stage_time = accumulators[TIME] + dt - control.stage_start_time
+        pressure = table_value(stage_time, control.pressure_time, control.pressure_value)
+        if not (mid_step and s == 0):
+            if verlet:
+                verlet_predict(
+                    position,
+                    particles.velocity,
+                    particles.acceleration,
+                    particles.eval_velocity,
+                    dt,
+                )
+            else:
+                gear_predict(
+                    particles.gear, position, particles.eval_velocity, particles.step_velocity, dt
+                )
+            accumulators[WORK] += move_walls(
+                walls,
+                particles,
+                membranes,
+                pressure,
+                material.normal_stiffness,
+                material.membrane_radius,
+                dt,
+            )
+            if control.has_membrane:
+                constrain_chain_ends(particles, membranes, walls, material, dt)
+            drifted = _drift_check(position, particles.reference_position, limit2)
+            if drifted >= 0 and not np.isfinite(position[drifted, 0] + position[drifted, 1]):
+                status[CODE] = NONFINITE
+                status[STEPS] = s
+                status[PARTICLE] = drifted
+                return worst
+            if drifted >= 0 or _walls_drifted(walls, neighbours.wall_reference, 0.5 * control.skin):
+                status[CODE] = REBUILD
+                status[STEPS] = s
+                return worst
+
+        work, lost, worst, culprit = evaluate_forces(
+            particles, neighbours, walls, membranes, material, control, pressure, step_velocity
+        )
+        if verlet:
+            verlet_correct(
+                particles.velocity, particles.acceleration, force, particles.inverse_mass, dt
+            )
+        else:
+            gear_correct(
+                particles.gear,
+                position,
+                particles.velocity,
+                force,
+                particles.inverse_mass,
+                dt,
+                control.gear_alpha0,
+            )
+        if control.has_membrane:
+            constrain_chain_ends(particles, membranes, walls, material, dt)
+        accumulators[WORK] += work
+        accumulators[DISSIPATED] += lost
+        accumulators[TIME] += dt
+        if worst > control.max_overlap_fraction:
+            status[CODE] = OVERLAP
+            status[STEPS] = s + 1
+            status[PARTICLE] = culprit
+            return worst
+    status[CODE] = DONE
+    status[STEPS] = n_steps
+    return worst

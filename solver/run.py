@@ -1,0 +1,900 @@
+"""Running a scene: assembly of the state, stages, stop conditions, guards, records,
+checkpoints and resume. The numerical work is in ``solver.kernels``; this module only
+orchestrates it.
+"""
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time as wallclock
+import warnings
+
+import numpy as np
+
+from . import __version__
+from .kernels import diagnostics
+from .kernels.neighbours import build_neighbour_list, build_wall_candidates
+from .kernels.state import (
+    DONE,
+    FIXED,
+    FORCE,
+    GEAR5,
+    NONFINITE,
+    OVERLAP,
+    REBUILD,
+    VELOCITY,
+    VERLET,
+    Control,
+    Material,
+    Membranes,
+    Neighbours,
+    Particles,
+    Walls,
+)
+from .kernels.step import advance, evaluate_forces
+from .kernels.walls import loaded_length
+from .scene import SceneError, critical_time_step, load_particles, load_scene, membrane_properties
+from .store import RunStore
+
+SIDES = ("left", "right", "bottom", "top")
+MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}
+INWARD = np.array([1.0, -1.0, 1.0, -1.0])
+
+
+class UnstableRunError(RuntimeError):
+    """A guard stopped the run; the message says where, when and why."""
+
+
+def _versions():
+    import numba
+    import zarr
+
+    return {
+        "biaxdem": __version__,
+        "numba": numba.__version__,
+        "numpy": np.__version__,
+        "zarr": zarr.__version__,
+    }
+
+
+def _git_commit():
+    try:
+        here = os.path.dirname(os.path.abspath(__file__))
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+class Simulation:
+    """The state of one scene in memory, advanced stage by stage.
+
+    Build it with ``Simulation(scene)`` (validated dict or path), run it with ``run()``.
+    Without a store it runs in memory only (tests, benchmarks).
+    """
+
+    def __init__(self, scene, store=None):
+        self.scene = load_scene(scene)
+        self.store = store
+        sc = self.scene
+        data = load_particles(sc)
+        mat = sc["material"]
+        self.density = mat["density"]
+        self.thickness = mat["thickness"]
+        kind = data["kind"]
+        self.dt = float(sc["time_step"])
+        self.dt_c, self.dt_c_reason = critical_time_step(sc, data["radius"], kind)
+        if self.dt > self.dt_c / 10.0:
+            msg = (
+                f"time_step {self.dt:.3e} s exceeds dt_c/10 = {self.dt_c / 10:.3e} s "
+                f"(dt_c = {self.dt_c:.3e} s from the {self.dt_c_reason})"
+            )
+            if not sc["allow_large_time_step"]:
+                raise SceneError(
+                    f"scene field 'time_step': {msg}; set allow_large_time_step: true to run anyway"
+                )
+            warnings.warn(msg, stacklevel=2)
+        self.grain_radius_min = float(data["radius"][kind == 0].min())
+        self.membrane = None
+        if any(st["membranes"] for st in sc["stages"]) or np.any(kind == 1):
+            self.membrane = membrane_properties(sc, data["radius"][kind == 0])
+        self.skin = float(sc.get("neighbour", {}).get("skin", 0.2 * self.grain_radius_min))
+        friction = mat["friction"]
+        mem = self.membrane or {}
+        self.material = Material(
+            float(mat["normal_stiffness"]),
+            float(mat["tangential_stiffness"]),
+            float(mat["normal_damping"]),
+            float(mat["tangential_damping"]),
+            float(friction["particle_particle"]),
+            float(friction["particle_membrane"]),
+            float(friction["particle_wall"]),
+            1.0 if mat["clip_normal_force"] else 0.0,
+            float(sc["gravity"][0]),
+            float(sc["gravity"][1]),
+            float(self.thickness),
+            float(mem.get("bond_stiffness", 0.0)),
+            float(mem.get("bond_damping", 0.0)),
+            float(mem.get("radius", 0.0)),
+        )
+        self.integrator = GEAR5 if sc["integrator"]["name"] == "gear5" else VERLET
+        self.has_friction = any(v > 0 for v in friction.values())
+        self.has_gravity = any(g != 0.0 for g in sc["gravity"])
+        self._set_particles(
+            data["x"], data["y"], data["radius"], data["vx"], data["vy"], data["omega"], kind
+        )
+        box = sc["box"]
+        origin = np.array([box["left"], box["right"], box["bottom"], box["top"]], float)
+        self.walls = Walls(
+            origin.copy(),
+            origin.copy(),
+            np.zeros(4),
+            np.zeros(4, np.int64),
+            np.ones(4, np.int64),
+            np.zeros(4),
+            np.full(4, 10.0),
+            np.full(4, 1e-3),
+            np.full(4, 0.05),
+            np.zeros(4),
+            np.zeros(4),
+            np.zeros(4, np.int64),
+            np.zeros(4),
+            np.zeros((self.n, 4)),
+            np.zeros((self.n, 4)),
+            np.zeros((self.n, 4)),
+        )
+        self.chains = list(data.get("membrane_chains") or [])
+        self.rest_length = data.get("rest_length")
+        if self.chains:
+            self.walls.active[0] = 0
+            self.walls.active[1] = 0
+        self._set_membranes()
+        self.accumulators = np.zeros(3)
+        self.status = np.zeros(4, np.int64)
+        self.step = 0
+        self.stage_index = 0
+        self.stage_start_step = 0
+        self.stage_start_time = 0.0
+        self.stage_ke_peak = 0.0
+        self.stage_height0 = origin[3] - origin[2]
+        self.stage_log = []
+        self.snapshots_done = []
+        self.neighbours = None
+        self.energy0 = None
+        self.wall_seconds = 0.0
+        self.stop_reason = None
+        self._pressure_table = (np.zeros(1), np.zeros(1))
+
+    # -- assembly ---------------------------------------------------------------------
+    def _set_particles(self, x, y, radius, vx, vy, omega, kind, angle=None):
+        n = x.shape[0]
+        self.n = n
+        mass = self.density * math.pi * radius**2 * self.thickness
+        if self.membrane is not None and np.any(kind == 1):
+            mass = np.where(
+                kind == 1, self.membrane["density"] * math.pi * radius**2 * self.thickness, mass
+            )
+        position = np.zeros((n, 3))
+        position[:, 0] = x
+        position[:, 1] = y
+        if angle is not None:
+            position[:, 2] = angle
+        velocity = np.zeros((n, 3))
+        velocity[:, 0] = vx
+        velocity[:, 1] = vy
+        velocity[:, 2] = omega
+        gear_n = n if self.integrator == GEAR5 else 0
+        inertia = 0.5 * mass * radius**2
+        inverse_mass = np.stack([1.0 / mass, 1.0 / mass, 1.0 / inertia], axis=1)
+        self.particles = Particles(
+            position=position,
+            velocity=velocity,
+            acceleration=np.zeros((n, 3)),
+            gear=np.zeros((6, gear_n, 3)),
+            step_velocity=np.zeros((n, 3)),
+            eval_velocity=velocity.copy(),
+            force=np.zeros((n, 3)),
+            applied_force=np.zeros((n, 2)),
+            radius=np.ascontiguousarray(radius),
+            mass=mass,
+            inertia=inertia,
+            inverse_mass=np.ascontiguousarray(inverse_mass),
+            kind=np.ascontiguousarray(kind, dtype=np.int64),
+            reference_position=position[:, :2].copy(),
+        )
+
+    def _set_membranes(self):
+        chains = self.chains
+        if chains:
+            bond_i = np.concatenate([np.arange(a, b) for a, b in chains]).astype(np.int64)
+            bond_j = bond_i + 1
+            if self.rest_length is None:
+                pos = self.particles.position
+                self.rest_length = np.hypot(
+                    pos[bond_j, 0] - pos[bond_i, 0], pos[bond_j, 1] - pos[bond_i, 1]
+                )
+            first = np.array([a for a, _ in chains], np.int64)
+            last = np.array([b for _, b in chains], np.int64)
+            orientation = np.array([-1.0, 1.0][: len(chains)])
+        else:
+            bond_i = bond_j = np.zeros(0, np.int64)
+            self.rest_length = np.zeros(0)
+            first = last = np.zeros(0, np.int64)
+            orientation = np.zeros(0)
+        self.membranes = Membranes(
+            bond_i,
+            bond_j,
+            np.asarray(self.rest_length, float),
+            first,
+            last,
+            orientation,
+            np.zeros((len(chains), 2)),
+        )
+
+    def _control(self, stage_start_time=None):
+        alpha0 = float(self.scene["integrator"]["alpha0"])
+        table_t, table_v = self._pressure_table
+        return Control(
+            self.dt,
+            self.integrator,
+            alpha0,
+            self.skin,
+            float(self.scene["guards"]["max_overlap_fraction"]),
+            self.has_gravity,
+            bool(self.chains),
+            self.has_friction,
+            self.stage_start_time if stage_start_time is None else stage_start_time,
+            table_t,
+            table_v,
+        )
+
+    def _rebuild(self):
+        p = self.particles
+        if self.neighbours is None:
+            old = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0))
+        else:
+            old_start = self.neighbours.start
+            if old_start.shape[0] < self.n + 1:  # particles were appended (membranes)
+                old_start = np.concatenate(
+                    [old_start, np.full(self.n + 1 - old_start.shape[0], old_start[-1])]
+                )
+            old = (old_start, self.neighbours.neighbour, self.neighbours.spring)
+        start, neighbour, spring = build_neighbour_list(
+            p.position[:, :2], p.radius, p.kind, self.skin, *old
+        )
+        candidates = build_wall_candidates(
+            p.position[:, :2], p.radius, self.walls.position, self.walls.active, self.skin
+        )
+        self.neighbours = Neighbours(
+            start,
+            neighbour,
+            spring,
+            np.zeros(spring.shape[0]),
+            np.zeros(spring.shape[0]),
+            candidates,
+            self.walls.position.copy(),
+        )
+        p.reference_position[:, :] = p.position[:, :2]
+        self.rebuilds = getattr(self, "rebuilds", 0) + 1
+
+    def _initialise_integrator(self, new_only=None):
+        """Forces at the current state; Verlet accelerations and Gear derivatives from them."""
+        p = self.particles
+        p.eval_velocity[:, :] = p.velocity
+        pressure = self._pressure_now()
+        evaluate_forces(
+            p,
+            self.neighbours,
+            self.walls,
+            self.membranes,
+            self.material,
+            self._control(),
+            pressure,
+            np.zeros_like(p.velocity),
+        )
+        accel = p.force.copy()
+        accel[:, 0] /= p.mass
+        accel[:, 1] /= p.mass
+        accel[:, 2] /= p.inertia
+        p.acceleration[:, :] = accel
+        if self.integrator == GEAR5:
+            rows = slice(None) if new_only is None else new_only
+            g = p.gear
+            g[0, rows] = p.position[rows]
+            g[1, rows] = p.velocity[rows] * self.dt
+            g[2, rows] = accel[rows] * 0.5 * self.dt**2
+            g[3:, rows] = 0.0
+
+    def _pressure_now(self):
+        from .kernels.walls import table_value
+
+        t, v = self._pressure_table
+        return table_value(self.accumulators[2] - self.stage_start_time, t, v)
+
+    # -- stages -----------------------------------------------------------------------
+    def _begin_stage(self, index, fresh=True):
+        stage = self.scene["stages"][index]
+        self.stage_index = index
+        table = stage["pressure"]
+        self._pressure_table = (np.asarray(table["time"], float), np.asarray(table["value"], float))
+        if fresh:
+            self.stage_start_step = self.step
+            self.stage_start_time = float(self.accumulators[2])
+            self.stage_ke_peak = 0.0
+            self.stage_height0 = float(self.walls.position[3] - self.walls.position[2])
+        for side, wall in stage.get("walls", {}).items():
+            k = SIDES.index(side)
+            self.walls.mode[k] = MODES[wall["mode"]]
+            self.walls.speed[k] = wall["velocity"]
+            self.walls.max_displacement[k] = wall["max_displacement"]
+            self.walls.servo_time[k] = wall["servo_time"]
+            self.walls.servo_max_speed[k] = wall["servo_max_speed"]
+        if stage["membranes"] and not self.chains and fresh:
+            self._insert_membranes()
+
+    def _insert_membranes(self):
+        """Replace the left and right walls by particle chains where the walls stand."""
+        mem = self.membrane
+        r_m = mem["radius"]
+        w = self.walls.position
+        height = (w[3] - r_m) - (w[2] + r_m)
+        count = int(math.ceil(height / mem["spacing"])) + 1
+        ys = np.linspace(w[2] + r_m, w[3] - r_m, count)
+        p = self.particles
+        grains = self.n
+        xs = np.concatenate([np.full(count, w[0] - r_m), np.full(count, w[1] + r_m)])
+        x = np.concatenate([p.position[:, 0], xs])
+        y = np.concatenate([p.position[:, 1], ys, ys])
+        radius = np.concatenate([p.radius, np.full(2 * count, r_m)])
+        kind = np.concatenate([p.kind, np.ones(2 * count, np.int64)])
+        vel = np.concatenate([p.velocity, np.zeros((2 * count, 3))])
+        old = p
+        self._set_particles(
+            x,
+            y,
+            radius,
+            vel[:, 0],
+            vel[:, 1],
+            vel[:, 2],
+            kind,
+            angle=np.concatenate([old.position[:, 2], np.zeros(2 * count)]),
+        )
+        p = self.particles
+        p.acceleration[:grains] = old.acceleration
+        if self.integrator == GEAR5:
+            p.gear[:, :grains] = old.gear
+        p.applied_force[:grains] = old.applied_force
+        self.chains = [(grains, grains + count - 1), (grains + count, grains + 2 * count - 1)]
+        self.rest_length = None
+        self._set_membranes()
+        walls = self.walls
+        pad = np.zeros((2 * count, 4))
+        self.walls = walls._replace(
+            spring=np.concatenate([walls.spring, pad]),
+            normal_force_pair=np.concatenate([walls.normal_force_pair, pad]),
+            tangential_force_pair=np.concatenate([walls.tangential_force_pair, pad]),
+        )
+        self.walls.active[0] = 0
+        self.walls.active[1] = 0
+        self._rebuild()
+        self._initialise_integrator(new_only=slice(grains, None))
+
+    def displacement(self, side):
+        k = SIDES.index(side)
+        return float(INWARD[k] * (self.walls.position[k] - self.walls.origin[k]))
+
+    def _steps_to_event(self):
+        """Steps until the next exactly schedulable event (stop or snapshot), or None."""
+        stage = self.scene["stages"][self.stage_index]
+        stop = stage["stop"]
+        candidates = []
+        t = self.accumulators[2]
+        if "time" in stop:
+            candidates.append((self.stage_start_time + stop["time"] - t) / self.dt)
+        if "max_time" in stop:
+            candidates.append((self.stage_start_time + stop["max_time"] - t) / self.dt)
+        for ts in self.scene["record"]["snapshot_times"]:
+            if ts > t and ("time", ts) not in self.snapshots_done:
+                candidates.append((ts - t) / self.dt)
+        if "displacement" in stop:
+            k = SIDES.index(stop["wall"])
+            if self.walls.mode[k] == VELOCITY and self.walls.speed[k] > 0:
+                togo = stop["displacement"] - self.displacement(stop["wall"])
+                candidates.append(togo / (self.walls.speed[k] * self.dt))
+        k = SIDES.index(stop.get("wall", "bottom"))
+        if self.walls.mode[k] == VELOCITY and self.walls.speed[k] > 0:
+            for u in self.scene["record"]["snapshot_displacements"]:
+                if ("displacement", u) not in self.snapshots_done:
+                    togo = u - self.displacement(SIDES[k])
+                    if togo > 0:
+                        candidates.append(togo / (self.walls.speed[k] * self.dt))
+        candidates = [c for c in candidates if c > 1e-9]
+        if not candidates:
+            return None
+        return max(1, int(math.ceil(min(candidates) - 1e-6)))
+
+    def _stage_finished(self, record):
+        stage = self.scene["stages"][self.stage_index]
+        stop = stage["stop"]
+        stage_time = self.accumulators[2] - self.stage_start_time
+        eps = 0.5 * self.dt
+        if "max_time" in stop and stage_time >= stop["max_time"] - eps:
+            return "max_time"
+        if "time" in stop and stage_time >= stop["time"] - eps:
+            return "time"
+        if "displacement" in stop:
+            if self.displacement(stop["wall"]) >= stop["displacement"] - 1e-12:
+                return "displacement"
+        if "axial_strain" in stop:
+            height = self.walls.position[3] - self.walls.position[2]
+            if (self.stage_height0 - height) / self.stage_height0 >= stop["axial_strain"]:
+                return "axial_strain"
+        if "kinetic_energy_fraction" in stop and stage_time >= stop.get("min_time", 0.0) - eps:
+            ke = record["kinetic_relative"]
+            peak = self.stage_ke_peak
+            if (
+                peak > 0
+                and ke <= stop["kinetic_energy_fraction"] * peak
+                and self._servos_settled(stop.get("force_tolerance", 0.01))
+            ):
+                return "kinetic_energy"
+        return None
+
+    def _servos_settled(self, tolerance):
+        """True when every force-controlled wall carries its target within ``tolerance``."""
+        w = self.walls
+        for k in range(4):
+            if w.active[k] and w.mode[k] == FORCE:
+                target = w.target_force[k]
+                if abs(w.force[k] - target) > tolerance * max(abs(target), 1e-12):
+                    return False
+        return True
+
+    # -- records ----------------------------------------------------------------------
+    def measure(self):
+        """One record of the time series (dict of floats, SI)."""
+        p = self.particles
+        w = self.walls
+        et, er, e_relative, e_total = diagnostics.kinetic_energy(p)
+        e_el = diagnostics.elastic_energy(p, self.neighbours, w, self.membranes, self.material)
+        z, z_kept, rattlers, f_max, overlap = diagnostics.contact_statistics(p, self.neighbours, w)
+        r_m = self.material.membrane_radius
+        area = diagnostics.enclosed_area(p, self.membranes, w, r_m)
+        grains = p.kind == 0
+        grain_area = float(np.sum(math.pi * p.radius[grains] ** 2))
+        work, lost, t = self.accumulators
+        energy = e_total + e_el
+        if self.energy0 is None:
+            self.energy0 = energy
+        residual_abs = work - (energy - self.energy0) - lost
+        scale = max(abs(work), 1e-300)
+        record = {"time": t, "step": float(self.step), "stage": float(self.stage_index)}
+        for k, side in enumerate(SIDES):
+            active = w.active[k] == 1
+            record[f"wall_{side}_position"] = float(w.position[k]) if active else math.nan
+            record[f"wall_{side}_displacement"] = self.displacement(side) if active else math.nan
+            record[f"wall_{side}_force"] = float(w.force[k]) if active else math.nan
+            record[f"wall_{side}_target"] = (
+                float(w.target_force[k]) if active and w.mode[k] == FORCE else math.nan
+            )
+            record[f"wall_{side}_loaded_length"] = (
+                loaded_length(w, p, self.membranes, k, self.material.membrane_radius)
+                if active
+                else math.nan
+            )
+        membrane_x = {"left": math.nan, "right": math.nan}
+        straightness = math.nan
+        if self.chains:
+            stds = []
+            for (a, b), side, sign in zip(self.chains, ("left", "right"), (1.0, -1.0), strict=True):
+                xs = p.position[a : b + 1, 0]
+                membrane_x[side] = float(np.mean(xs) + sign * r_m)
+                stds.append(float(np.std(xs)))
+            straightness = float(np.mean(stds))
+        record.update(
+            {
+                "kinetic_translational": et,
+                "kinetic_relative": e_relative,
+                "kinetic_rotational": er,
+                "elastic_energy": e_el,
+                "work_external": work,
+                "dissipated": lost,
+                "energy_residual": residual_abs / scale if abs(work) > 0 else residual_abs,
+                "area_fraction": grain_area / area if area > 0 else math.nan,
+                "enclosed_area": area,
+                "coordination_number": z,
+                "coordination_number_nonrattler": z_kept,
+                "rattler_fraction": rattlers,
+                "max_contact_force": f_max,
+                "max_overlap_ratio": overlap,
+                "pressure": self._pressure_now(),
+                "membrane_straightness": straightness,
+                "membrane_left_x": membrane_x["left"],
+                "membrane_right_x": membrane_x["right"],
+            }
+        )
+        self._energy_excess = (energy - self.energy0) + lost - work
+        self._energy_scale = max(abs(work), self.energy0, 0.0)
+        return record
+
+    def state_arrays(self):
+        """Positions, velocities and the loaded contacts: a snapshot's arrays."""
+        p = self.particles
+        ci, cj, fn, ft = diagnostics.contact_list(p, self.neighbours, self.walls)
+        arrays = {
+            "x": p.position[:, 0],
+            "y": p.position[:, 1],
+            "angle": p.position[:, 2],
+            "radius": p.radius,
+            "vx": p.velocity[:, 0],
+            "vy": p.velocity[:, 1],
+            "omega": p.velocity[:, 2],
+            "kind": p.kind,
+            "contact_i": ci,
+            "contact_j": cj,
+            "contact_normal_force": fn,
+            "contact_tangential_force": ft,
+        }
+        if self.chains:
+            arrays["rest_length"] = self.membranes.rest_length
+        return arrays
+
+    def state_attrs(self, label):
+        return {
+            "time": float(self.accumulators[2]),
+            "step": int(self.step),
+            "stage": self.scene["stages"][self.stage_index]["name"],
+            "label": label,
+            "displacement": self.displacement("bottom") if self.walls.active[2] else None,
+            "walls": [float(v) for v in self.walls.position],
+            "walls_active": [int(v) for v in self.walls.active],
+            "membrane_chains": [list(map(int, c)) for c in self.chains],
+        }
+
+    def _snapshot_due(self):
+        due = []
+        t = self.accumulators[2]
+        for ts in self.scene["record"]["snapshot_times"]:
+            if ("time", ts) not in self.snapshots_done and t >= ts - 0.5 * self.dt:
+                due.append(("time", ts))
+        stop = self.scene["stages"][self.stage_index]["stop"]
+        side = stop.get("wall", "bottom")
+        k = SIDES.index(side)
+        if self.walls.active[k]:
+            for u in self.scene["record"]["snapshot_displacements"]:
+                if ("displacement", u) not in self.snapshots_done:
+                    if self.displacement(side) >= u - 1e-12:
+                        due.append(("displacement", u))
+        return due
+
+    # -- checkpoints --------------------------------------------------------------------
+    _STATE = {
+        "particles": Particles._fields,
+        "neighbours": Neighbours._fields,
+        "walls": Walls._fields,
+        "membranes": Membranes._fields,
+    }
+
+    def checkpoint_state(self):
+        arrays = {}
+        for name, fields in self._STATE.items():
+            container = getattr(self, name)
+            for field in fields:
+                arrays[f"{name}.{field}"] = getattr(container, field)
+        arrays["accumulators"] = self.accumulators
+        attrs = {
+            "step": int(self.step),
+            "stage_index": int(self.stage_index),
+            "stage_start_step": int(self.stage_start_step),
+            "stage_start_time": float(self.stage_start_time),
+            "stage_ke_peak": float(self.stage_ke_peak),
+            "stage_height0": float(self.stage_height0),
+            "stage_log": self.stage_log,
+            "snapshots_done": [list(s) for s in self.snapshots_done],
+            "energy0": self.energy0,
+            "chains": [list(map(int, c)) for c in self.chains],
+            "series_length": self.store.series_length if self.store else 0,
+            "snapshot_count": self.store.snapshot_count() if self.store else 0,
+            "wall_seconds": float(self.wall_seconds),
+        }
+        return arrays, attrs
+
+    def restore(self, arrays, attrs):
+        def build(cls, name):
+            return cls(*[np.array(arrays[f"{name}.{f}"]) for f in cls._fields])
+
+        self.particles = build(Particles, "particles")
+        self.neighbours = build(Neighbours, "neighbours")
+        self.walls = build(Walls, "walls")
+        self.membranes = build(Membranes, "membranes")
+        self.n = self.particles.position.shape[0]
+        self.accumulators = np.array(arrays["accumulators"])
+        self.step = attrs["step"]
+        self.stage_start_step = attrs["stage_start_step"]
+        self.stage_start_time = attrs["stage_start_time"]
+        self.stage_ke_peak = attrs["stage_ke_peak"]
+        self.stage_height0 = attrs["stage_height0"]
+        self.stage_log = attrs["stage_log"]
+        self.snapshots_done = [tuple(s) for s in attrs["snapshots_done"]]
+        self.energy0 = attrs["energy0"]
+        self.chains = [tuple(c) for c in attrs["chains"]]
+        self.rest_length = self.membranes.rest_length
+        self.wall_seconds = attrs["wall_seconds"]
+        self._begin_stage(attrs["stage_index"], fresh=False)
+
+    # -- the loop -----------------------------------------------------------------------
+    def advance(self, n_steps):
+        """Advance ``n_steps`` steps, rebuilding the neighbour list when the kernel asks."""
+        mid = False
+        remaining = n_steps
+        control = self._control()
+        while remaining > 0:
+            worst = advance(
+                remaining,
+                self.particles,
+                self.neighbours,
+                self.walls,
+                self.membranes,
+                self.material,
+                control,
+                self.accumulators,
+                self.status,
+                mid,
+            )
+            code, done = int(self.status[0]), int(self.status[1])
+            self.step += done
+            remaining -= done
+            if code == DONE:
+                return
+            if code == REBUILD:
+                self._rebuild()
+                mid = True
+                continue
+            mid = False
+            self._guard_stop(code, worst)
+
+    def _guard_stop(self, code, worst):
+        i = int(self.status[2])
+        t = self.accumulators[2]
+        where = f"at step {self.step} (t = {t:.6e} s)"
+        ratio = self.dt / self.dt_c
+        dt_note = (
+            f"time step {self.dt:.3e} s = {ratio:.3g} dt_c (dt_c = {self.dt_c:.3e} s "
+            f"from the {self.dt_c_reason})"
+        )
+        if code == OVERLAP:
+            r = self.particles.radius[i] if i >= 0 else math.nan
+            kind = "membrane particle" if i >= 0 and self.particles.kind[i] == 1 else "particle"
+            msg = (
+                f"unstable {where}: {kind} {i} (r = {r:.3e} m) overlaps {worst:.3g} of the "
+                f"smaller radius, above the guard max_overlap_fraction = "
+                f"{self.scene['guards']['max_overlap_fraction']}; {dt_note}"
+            )
+        elif code == NONFINITE:
+            msg = (
+                f"unstable {where}: particle {i} has a non-finite velocity (NaN or inf); {dt_note}"
+            )
+        else:
+            msg = f"stopped {where}: {code}"
+        self.stop_reason = msg
+        raise UnstableRunError(msg)
+
+    def _energy_guard(self):
+        fraction = self.scene["guards"]["energy_growth_fraction"]
+        # scale: the work put in and the energy there was; a floor keeps a resting start
+        # (no work yet) from tripping on round-off
+        scale = max(self._energy_scale, 1e-12)
+        if self._energy_excess > fraction * scale:
+            t = self.accumulators[2]
+            msg = (
+                f"unstable at step {self.step} (t = {t:.6e} s): kinetic plus elastic energy "
+                f"grew by {self._energy_excess:.3e} J more than the work done and the "
+                f"energy dissipated explain (guard energy_growth_fraction = {fraction} of "
+                f"{scale:.3e} J); time step {self.dt:.3e} s = {self.dt / self.dt_c:.3g} dt_c"
+            )
+            self.stop_reason = msg
+            raise UnstableRunError(msg)
+
+    def _record(self):
+        record = self.measure()
+        self.stage_ke_peak = max(self.stage_ke_peak, record["kinetic_relative"])
+        if self.store is not None:
+            self.store.append(record)
+            for label in self._snapshot_due():
+                self.snapshots_done.append(label)
+                self.store.write_snapshot(
+                    self.state_arrays(), self.state_attrs(f"{label[0]}={label[1]}")
+                )
+        else:
+            self.snapshots_done.extend(self._snapshot_due())
+        self.last_record = record
+        return record
+
+    def start(self):
+        """Prepare the first stage: neighbour list, forces, first record."""
+        self._begin_stage(0)
+        self._rebuild()
+        self._initialise_integrator()
+        self._record()
+        self._energy_guard()
+
+    def run(self, progress=None):
+        """Run every stage to its stop condition (from wherever the state is)."""
+        every = self.scene["record"]["every_steps"]
+        checkpoint_every = self.scene["checkpoint"]["every_steps"]
+        last_checkpoint = self.step
+        last_flush = wallclock.perf_counter()
+        t0 = wallclock.perf_counter()
+        wall_base = self.wall_seconds
+        stages = self.scene["stages"]
+        while True:
+            reason = None
+            if self.step > self.stage_start_step:  # resumed inside a stage
+                reason = self._stage_finished(self.last_record)
+            while reason is None:
+                n = every - (self.step % every)
+                event = self._steps_to_event()
+                if event is not None:
+                    n = min(n, event)
+                self.advance(n)
+                record = self._record()
+                self._energy_guard()
+                reason = self._stage_finished(record)
+                self.wall_seconds = wall_base + wallclock.perf_counter() - t0
+                if progress is not None:
+                    progress(self)
+                if self.store is not None:
+                    now = wallclock.perf_counter()
+                    if self.step - last_checkpoint >= checkpoint_every:
+                        self.store.flush()
+                        self.store.write_checkpoint(*self.checkpoint_state())
+                        last_checkpoint = self.step
+                        last_flush = now
+                    elif now - last_flush > 10.0:
+                        self.store.flush()
+                        last_flush = now
+            name = stages[self.stage_index]["name"]
+            self.stage_log.append(
+                {
+                    "name": name,
+                    "start_step": self.stage_start_step,
+                    "end_step": self.step,
+                    "start_time": self.stage_start_time,
+                    "end_time": float(self.accumulators[2]),
+                    "stop": reason,
+                }
+            )
+            if self.store is not None and self.scene["record"]["snapshot_stage_ends"]:
+                self.store.write_snapshot(self.state_arrays(), self.state_attrs(f"end of {name}"))
+            if self.stage_index + 1 == len(stages):
+                break
+            self._begin_stage(self.stage_index + 1)
+        self.wall_seconds = wall_base + wallclock.perf_counter() - t0
+
+
+class _Progress:
+    """A progress bar on a terminal, a plain log line every few seconds otherwise."""
+
+    def __init__(self, mode, name):
+        self.mode = mode
+        if mode == "auto":
+            self.mode = "bar" if sys.stderr.isatty() else "log"
+        self.name = name
+        self.bar = None
+        self.last = 0.0
+        self.t0 = wallclock.perf_counter()
+        self.step0 = None
+
+    def __call__(self, sim):
+        if self.mode == "none":
+            return
+        if self.step0 is None:
+            self.step0 = sim.step
+        now = wallclock.perf_counter()
+        elapsed = max(now - self.t0, 1e-9)
+        rate = (sim.step - self.step0) / elapsed
+        stage = sim.scene["stages"][sim.stage_index]
+        text = (
+            f"{self.name}: stage {stage['name']} step {sim.step} t = "
+            f"{sim.accumulators[2]:.4e} s, {rate:,.0f} steps/s"
+        )
+        if self.mode == "bar":
+            from tqdm import tqdm
+
+            if self.bar is None:
+                self.bar = tqdm(total=None, unit="step", desc=self.name, file=sys.stderr)
+            self.bar.n = sim.step
+            self.bar.set_postfix_str(f"{stage['name']} t={sim.accumulators[2]:.4e}s")
+            self.bar.refresh()
+        elif now - self.last > 5.0:
+            print(text, file=sys.stderr, flush=True)
+            self.last = now
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_scene(scene, out_path, *, resume=True, progress=None):
+    """Run a scene and write its store at ``out_path``; returns a summary dict.
+
+    The store is written under ``out_path + '.partial'`` and renamed when the run ends, so an
+    existing ``out_path`` is always a finished run. A killed run resumes from its last
+    checkpoint when called again (``resume=True``) and ends in the same state, bitwise.
+    A guard stop writes the store (status 'stopped', the reason in ``stop_reason``), renames
+    it and raises UnstableRunError.
+    """
+    scene = load_scene(scene)
+    out_path = os.fspath(out_path)
+    partial = out_path + ".partial"
+    store = None
+    sim = None
+    if resume and os.path.exists(partial):
+        try:
+            store = RunStore.open(partial)
+            saved = store.read_checkpoint()
+        except Exception:  # unreadable partial store: start again
+            store, saved = None, None
+        if saved is not None:
+            sim = Simulation(scene, store)
+            sim.restore(*saved)
+            store.truncate(saved[1]["series_length"])
+            snaps = store.root["snapshots"]
+            for key in list(snaps.group_keys()):
+                if int(key) >= saved[1]["snapshot_count"]:
+                    del snaps[key]
+            sim.last_record = sim.measure()
+    if sim is None:
+        sim = Simulation(scene)
+        attrs = {
+            "scene": sim.scene,
+            "versions": _versions(),
+            "git_commit": _git_commit(),
+            "seed": sim.scene["seed"],
+            "time_step": sim.dt,
+            "critical_time_step": sim.dt_c,
+            "critical_time_step_reason": sim.dt_c_reason,
+            "status": "running",
+            "stop_reason": None,
+            "integrator": sim.scene["integrator"],
+        }
+        store = RunStore.create(partial, attrs)
+        sim.store = store
+        sim.start()
+    mode = progress or sim.scene["progress"]
+    bar = _Progress(mode, sim.scene["name"])
+    status = "completed"
+    error = None
+    try:
+        sim.run(progress=bar)
+    except UnstableRunError as exc:
+        status = "stopped"
+        error = exc
+    finally:
+        bar.close()
+    store.flush()
+    store.write_group("final", sim.state_arrays(), sim.state_attrs("final"))
+    summary = {
+        "status": status,
+        "stop_reason": sim.stop_reason,
+        "steps": int(sim.step),
+        "simulated_time": float(sim.accumulators[2]),
+        "wall_clock_s": float(sim.wall_seconds),
+        "steps_per_second": sim.step / sim.wall_seconds if sim.wall_seconds > 0 else None,
+        "particles": int(sim.n),
+        "stages": sim.stage_log,
+        "rebuilds": int(getattr(sim, "rebuilds", 0)),
+    }
+    store.set_attrs(summary)
+    if "checkpoint" in store.root:
+        del store.root["checkpoint"]
+    if os.path.exists(out_path):
+        shutil.rmtree(out_path)
+    os.replace(partial, out_path)
+    if error is not None:
+        raise error
+    return summary

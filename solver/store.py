@@ -1,0 +1,154 @@
+"""The zarr v3 layout of a run store, in one place (documented in docs/store.md).
+
+Series are buffered in memory and appended in chunks; snapshots and the final state are
+groups of arrays; the checkpoint lives in two alternating slots so that a kill during a
+checkpoint write leaves the previous one intact.
+"""
+
+import os
+import shutil
+
+import numpy as np
+import zarr
+
+SERIES_CHUNK = 4096
+
+
+def _write_array(group, name, values):
+    values = np.ascontiguousarray(values)
+    if values.size == 0:
+        arr = group.create_array(name, shape=values.shape, dtype=values.dtype, overwrite=True)
+    else:
+        arr = group.create_array(
+            name, shape=values.shape, dtype=values.dtype, chunks=values.shape, overwrite=True
+        )
+        arr[...] = values
+    return arr
+
+
+class RunStore:
+    """A run store opened for writing. ``path`` is the store directory."""
+
+    def __init__(self, path, root):
+        self.path = path
+        self.root = root
+        self._buffer = {}
+        self._length = 0
+
+    @classmethod
+    def create(cls, path, attrs):
+        if os.path.exists(path):
+            shutil.rmtree(path)
+        root = zarr.open_group(path, mode="w", zarr_format=3)
+        root.attrs.update(attrs)
+        root.create_group("series")
+        root.create_group("snapshots")
+        return cls(path, root)
+
+    @classmethod
+    def open(cls, path):
+        root = zarr.open_group(path, mode="r+")
+        store = cls(path, root)
+        series = root["series"]
+        names = list(series.array_keys())
+        store._length = int(series[names[0]].shape[0]) if names else 0
+        return store
+
+    # -- series -------------------------------------------------------------------------
+    @property
+    def series_length(self):
+        """Records written plus records buffered."""
+        buffered = len(next(iter(self._buffer.values()))) if self._buffer else 0
+        return self._length + buffered
+
+    def append(self, record):
+        """Buffer one record (a dict of floats)."""
+        if not self._buffer:
+            self._buffer = {key: [] for key in record}
+        for key, value in record.items():
+            self._buffer[key].append(value)
+
+    def flush(self):
+        """Append the buffered records to the series arrays."""
+        if not self._buffer:
+            return
+        series = self.root["series"]
+        count = len(next(iter(self._buffer.values())))
+        for key, values in self._buffer.items():
+            values = np.asarray(values, dtype=np.float64)
+            if key in series:
+                arr = series[key]
+            else:
+                arr = series.create_array(
+                    key,
+                    shape=(self._length,),
+                    dtype=np.float64,
+                    chunks=(SERIES_CHUNK,),
+                    fill_value=np.nan,
+                )
+            arr.resize((self._length + count,))
+            arr[self._length :] = values
+        self._length += count
+        self._buffer = {}
+
+    def truncate(self, length):
+        """Drop series records past ``length`` (used on resume)."""
+        self._buffer = {}
+        series = self.root["series"]
+        for key in series.array_keys():
+            series[key].resize((length,))
+        self._length = length
+
+    # -- groups ---------------------------------------------------------------------------
+    def write_group(self, name, arrays, attrs=None):
+        """Write (or replace) a group of arrays, e.g. a snapshot or the final state."""
+        if name in self.root:
+            del self.root[name]
+        group = self.root.create_group(name)
+        for key, values in arrays.items():
+            _write_array(group, key, values)
+        if attrs:
+            group.attrs.update(attrs)
+        return group
+
+    def snapshot_count(self):
+        return len(list(self.root["snapshots"].group_keys()))
+
+    def write_snapshot(self, arrays, attrs):
+        index = self.snapshot_count()
+        return self.write_group(f"snapshots/{index}", arrays, attrs)
+
+    def write_checkpoint(self, arrays, attrs):
+        """Write the full state into the free slot, then point the checkpoint at it."""
+        pointer = self.root.require_group("checkpoint")
+        current = pointer.attrs.get("slot")
+        slot = "b" if current == "a" else "a"
+        self.write_group(f"checkpoint/{slot}", arrays, attrs)
+        pointer.attrs.update({"slot": slot, "step": attrs["step"]})
+
+    def read_checkpoint(self):
+        """(arrays, attrs) of the last complete checkpoint, or None."""
+        if "checkpoint" not in self.root:
+            return None
+        pointer = self.root["checkpoint"]
+        slot = pointer.attrs.get("slot")
+        if slot is None or slot not in pointer:
+            return None
+        group = pointer[slot]
+        arrays = {key: group[key][...] for key in group.array_keys()}
+        return arrays, dict(group.attrs)
+
+    def set_attrs(self, attrs):
+        self.root.attrs.update(attrs)
+
+
+def open_run(path):
+    """Open a run store for reading (zarr group)."""
+    return zarr.open_group(path, mode="r")
+
+
+def read_series(path):
+    """All time series of a run store as a dict of numpy arrays."""
+    root = open_run(path)
+    series = root["series"]
+    return {key: series[key][...] for key in series.array_keys()}

@@ -1,0 +1,203 @@
+"""The Snakemake workflow: dry runs of the study and of each target, the SLURM profile, the
+whole chain with a stand-in solver, and the real end-to-end run of config/quick.yaml."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import textwrap
+from pathlib import Path
+
+import pytest
+from conftest import HERE, ROOT, load_config, snakemake
+
+from pipeline import targets
+
+
+def _jobs(output: str) -> dict[str, int]:
+    """Job counts of a dry run's 'Job stats' table."""
+    stats = output.split("Job stats:")[1]
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", stats, re.M)}
+
+
+def _dry(tmp_path, *args, configfile=None):
+    extra = ["--configfile", str(configfile)] if configfile else []
+    res = snakemake(
+        "-n", "--nolock", *args, *extra, "--config", f"results_dir={tmp_path / 'results'}"
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
+    return res.stdout + res.stderr
+
+
+def test_dry_run_plans_the_whole_study(tmp_path):
+    out = _dry(tmp_path)
+    jobs = _jobs(out)
+    config = load_config("config.yaml")
+    config["results_dir"] = str(tmp_path / "results")
+    n_seeds = len(config["seeds"])
+    n_cases = len(targets.compaction_cases(config))
+    assert jobs == {
+        "specimen": n_seeds,
+        "compact": n_cases * n_seeds,
+        "biaxial_run": len(targets.biaxial_cases(config)) * n_seeds,
+        "specimen_figures": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "all": 1,
+        "total": sum([n_seeds, 2 * n_cases * n_seeds, 4]),
+    }
+    for speed in ("v0.5", "v0.2", "v0.05", "v0.01"):
+        for seed in config["seeds"]:
+            assert f"compaction/walls/{speed}/seed{seed}.zarr" in out
+            assert f"biaxial/walls/{speed}/seed{seed}.zarr" in out
+    for path in targets.compaction_stores(config) + targets.biaxial_stores(config):
+        assert path in out
+    for path in targets.table_paths(config).values():
+        assert path in out
+    for name in targets.FIGURES:
+        assert targets.figure_path(config, name) in out
+
+
+@pytest.mark.parametrize(
+    "target, expected",
+    [
+        ("walls", {"specimen": 3, "compact": 12}),
+        ("membrane", {"specimen": 3, "compact": 3}),
+        ("combined", {"specimen": 3, "compact": 3}),
+        ("biaxial", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
+        ("aggregate", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
+        ("figures", {"specimen": 3, "compact": 18, "biaxial_run": 18, "aggregate": 1}),
+    ],
+)
+def test_named_targets(tmp_path, target, expected):
+    jobs = _jobs(_dry(tmp_path, target))
+    for rule, count in expected.items():
+        assert jobs.get(rule) == count, (rule, jobs)
+    assert jobs.get(target, 1) == 1
+
+
+def test_single_store_target(tmp_path):
+    store = tmp_path / "results" / "compaction" / "walls" / "v0.01" / "seed0.zarr"
+    jobs = _jobs(_dry(tmp_path, str(store)))
+    assert jobs == {"specimen": 1, "compact": 1, "total": 2}
+
+
+def test_quick_config_dry_run(tmp_path):
+    jobs = _jobs(_dry(tmp_path, configfile=ROOT / "config" / "quick.yaml"))
+    assert jobs["compact"] == 4 and jobs["biaxial_run"] == 3 and jobs["specimen"] == 1
+
+
+def test_slurm_profile_parses(tmp_path):
+    jobs = _jobs(_dry(tmp_path, "--profile", str(ROOT / "profiles" / "slurm")))
+    assert jobs["compact"] == 18
+
+
+def test_lint_finds_only_missing_conda_envs():
+    res = snakemake("--lint", "--nolock")
+    text = res.stdout + res.stderr
+    lints = re.findall(r"^\s+\* (.+?):?$", text, re.M)
+    assert lints, text
+    assert set(lints) <= {"Specify a conda environment or container for each rule."}, lints
+
+
+FAKE_SOLVER = '''
+"""Stand-in for the solver package: run_scene writes synthetic stores; every other module
+(solver.specimen, solver.grading, solver.scene ...) is the real one."""
+import os
+import sys
+
+__path__.append({real!r})
+sys.path.insert(0, {tests!r})
+from synthetic import fake_run_scene as run_scene  # noqa: E402,F401
+'''
+
+
+def _expected_files(config):
+    files = list(targets.table_paths(config).values())
+    files += [targets.figure_path(config, name) for name in targets.FIGURES]
+    return files
+
+
+def _check_rerun_of_figures(tmp_path, results, env_extra, configfile):
+    """Delete the figures; a dry run of `figures` must plan the figure rules only."""
+    shutil.rmtree(results / "figures")
+    res = snakemake(
+        "figures",
+        "-n",
+        "--nolock",
+        "--configfile",
+        str(configfile),
+        "--config",
+        f"results_dir={results}",
+        env_extra=env_extra,
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
+    jobs = _jobs(res.stdout + res.stderr)
+    assert set(jobs) == {"figures", "specimen_figures", "total"}, jobs
+
+
+def test_workflow_with_a_stand_in_solver(tmp_path):
+    """The whole chain with synthetic run stores: every table and figure is made, the report
+    builds, and figures rerun without any solver job."""
+    fake = tmp_path / "fake" / "solver"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text(
+        textwrap.dedent(FAKE_SOLVER.format(real=str(ROOT / "solver"), tests=str(HERE)))
+    )
+    env = {"PYTHONPATH": os.pathsep.join([str(tmp_path / "fake"), str(ROOT)])}
+    results = tmp_path / "results"
+    quick = ROOT / "config" / "quick.yaml"
+    res = snakemake(
+        "--cores",
+        "2",
+        "--nolock",
+        "--configfile",
+        str(quick),
+        "--config",
+        f"results_dir={results}",
+        env_extra=env,
+    )
+    assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
+    config = load_config("quick.yaml")
+    config["results_dir"] = str(results)
+    for path in _expected_files(config):
+        assert Path(path).exists(), path
+    report = tmp_path / "report.html"
+    res = snakemake(
+        "--nolock",
+        "--configfile",
+        str(quick),
+        "--report",
+        str(report),
+        "--config",
+        f"results_dir={results}",
+        env_extra=env,
+    )
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert report.stat().st_size > 10_000
+    _check_rerun_of_figures(tmp_path, results, env, quick)
+
+
+@pytest.mark.slow
+def test_quick_study_end_to_end(tmp_path):
+    """config/quick.yaml with the real solver: every table and figure, then figures alone."""
+    pytest.importorskip("solver.run", reason="needs the solver (solver/run.py)")
+    results = tmp_path / "results"
+    quick = ROOT / "config" / "quick.yaml"
+    res = snakemake(
+        "--cores",
+        "2",
+        "--nolock",
+        "--configfile",
+        str(quick),
+        "--config",
+        f"results_dir={results}",
+        timeout=1500,
+    )
+    assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
+    config = load_config("quick.yaml")
+    config["results_dir"] = str(results)
+    for path in _expected_files(config):
+        assert Path(path).exists(), path
+    _check_rerun_of_figures(tmp_path, results, None, quick)
