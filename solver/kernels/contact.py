@@ -16,8 +16,10 @@ def contact_force(
     overlap,
     normal_velocity,
     tangential_velocity,
-    tangential_increment,
+    normal_step_velocity,
+    tangential_step_velocity,
     tangential_spring,
+    previous_tangential_force,
     reduced_mass,
     normal_stiffness,
     tangential_stiffness,
@@ -30,10 +32,14 @@ def contact_force(
     """Normal and tangential force on particle i of one contact.
 
     Parameters (SI): overlap h [m] (> 0 in contact); normal_velocity, tangential_velocity
-    [m/s]; time_step [s]; tangential_increment: relative tangential displacement of the contact point over
-    this step [m]; tangential_spring: accumulated tangential elongation before the step [m];
-    reduced_mass [kg]; stiffnesses [N/m]; damping coefficients gamma [1/s] (force
-    -gamma * m_ij * v); friction coefficient mu [-]; clip_normal_force: no cohesion.
+    [m/s]: relative velocities at which the forces are evaluated; normal_step_velocity,
+    tangential_step_velocity [m/s]: the relative velocities averaged over the step (the
+    tangential one times the time step increments the spring; both give the dissipated
+    power, which keeps the energy balance second order); tangential_spring: accumulated
+    tangential elongation before the step [m]; previous_tangential_force [N]: the force of
+    the last step (0 for a new contact); reduced_mass [kg]; stiffnesses [N/m]; damping
+    coefficients gamma [1/s] (force -gamma * m_ij * v); friction coefficient mu [-];
+    clip_normal_force: no cohesion; time_step [s].
 
     Returns ``(normal_force, tangential_force, tangential_spring, dissipated)``:
     forces on i along +n and +t [N], the updated spring elongation [m] and the energy
@@ -44,25 +50,33 @@ def contact_force(
     the spring is set back so that spring and dashpot together give the capped force (the
     LAMMPS/LIGGGHTS rule; resetting the spring alone makes the force jump).
     """
-    normal_force = normal_stiffness * overlap - normal_damping * reduced_mass * normal_velocity
+    dashpot_n = normal_damping * reduced_mass * normal_velocity
+    normal_force = normal_stiffness * overlap - dashpot_n
     if clip_normal_force and normal_force < 0.0:
         normal_force = 0.0
-        # the clipped spring energy k h^2/2 is lost as the contact opens
-        dissipated = normal_stiffness * overlap * normal_velocity * time_step
+        # the spring energy k h^2/2 is lost as the clipped contact opens
+        dissipated = normal_stiffness * overlap * normal_step_velocity * time_step
     else:
-        dissipated = normal_damping * reduced_mass * normal_velocity * normal_velocity * time_step
+        dissipated = dashpot_n * normal_step_velocity * time_step
     if friction <= 0.0:
         return normal_force, 0.0, 0.0, dissipated
 
-    spring = tangential_spring + tangential_increment
+    spring = tangential_spring + tangential_step_velocity * time_step
     dashpot = tangential_damping * reduced_mass * tangential_velocity
     tangential_force = -tangential_stiffness * spring - dashpot
     cap = friction * normal_force
     if abs(tangential_force) > cap:
         tangential_force = cap if tangential_force > 0.0 else -cap
-        reset = -(tangential_force + dashpot) / tangential_stiffness
-        # the slider releases the spring energy the set-back removes
-        dissipated += 0.5 * tangential_stiffness * (spring * spring - reset * reset)
-        spring = reset
-    dissipated += dashpot * tangential_velocity * time_step
+        spring = -(tangential_force + dashpot) / tangential_stiffness
+    # tangential dissipation = work the bodies did on the contact (trapezoidal in the force,
+    # which is what the integrator's kinetic energy sees) minus the change of spring energy;
+    # this covers the dashpot and the slider alike
+    work_on_contact = (
+        -0.5
+        * (previous_tangential_force + tangential_force)
+        * (tangential_step_velocity * time_step)
+    )
+    dissipated += work_on_contact - 0.5 * tangential_stiffness * (
+        spring * spring - tangential_spring * tangential_spring
+    )
     return normal_force, tangential_force, spring, dissipated

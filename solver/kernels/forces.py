@@ -27,7 +27,7 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
     """
     position = particles.position
     velocity = particles.eval_velocity
-    displacement = step_velocity
+    displacement = step_velocity  # mean velocity over the step
     radius = particles.radius
     mass = particles.mass
     kind = particles.kind
@@ -93,19 +93,18 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             vn = dvx * nx + dvy * ny
             vt = -dvx * ny + dvy * nx - (ri * wi + rj * velocity[j, 2])
             friction = friction_pp if grain_i and kind[j] == 0 else friction_pm
-            increment = 0.0
-            if friction > 0.0:
-                ddx = sxi - displacement[j, 0]
-                ddy = syi - displacement[j, 1]
-                increment = time_step * (
-                    -ddx * ny + ddy * nx - (ri * swi + rj * displacement[j, 2])
-                )
+            ddx = sxi - displacement[j, 0]
+            ddy = syi - displacement[j, 1]
+            vn_step = ddx * nx + ddy * ny
+            vt_step = -ddx * ny + ddy * nx - (ri * swi + rj * displacement[j, 2])
             fn, ft, new_spring, lost = contact_force(
                 overlap,
                 vn,
                 vt,
-                increment,
+                vn_step,
+                vt_step,
                 spring[b],
+                tangential_out[b],
                 reduced,
                 kn,
                 kt,
@@ -143,7 +142,7 @@ def wall_forces(particles, walls, candidates, material, time_step, step_velocity
     """
     position = particles.position
     velocity = particles.eval_velocity
-    displacement = step_velocity
+    displacement = step_velocity  # mean velocity over the step
     radius = particles.radius
     mass = particles.mass
     force = particles.force
@@ -182,17 +181,16 @@ def wall_forces(particles, walls, candidates, material, time_step, step_velocity
                 worst_particle = np.int64(i)
             vn = velocity[i, 0] * nx + velocity[i, 1] * ny - wall_speed
             vt = -velocity[i, 0] * ny + velocity[i, 1] * nx - ri * velocity[i, 2]
-            increment = 0.0
-            if friction > 0.0:
-                increment = time_step * (
-                    -displacement[i, 0] * ny + displacement[i, 1] * nx - ri * displacement[i, 2]
-                )
+            vn_step = displacement[i, 0] * nx + displacement[i, 1] * ny - wall_speed
+            vt_step = -displacement[i, 0] * ny + displacement[i, 1] * nx - ri * displacement[i, 2]
             fn, ft, new_spring, lost = contact_force(
                 overlap,
                 vn,
                 vt,
-                increment,
+                vn_step,
+                vt_step,
                 walls.spring[i, w],
+                walls.tangential_force_pair[i, w],
                 mass[i],
                 kn,
                 kt,
