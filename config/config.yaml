@@ -74,10 +74,13 @@ scenarios:                    # STUDY section 4
 biaxial:                      # on every compacted specimen (walls_speeds filters scenario 1)
   walls_speeds: [0.50, 0.20, 0.05, 0.01]   # m/s, which scenario-1 specimens are tested
   pressure: 5000.0            # N/m, isotropic and lateral pressure
+  servo:                      # stiffer than for compaction: the side walls must follow the
+    time: 1.0e-5              # s  lateral expansion while shearing (100 steps at dt = 1e-7 s)
+    max_speed: 0.2            # m/s
   isotropic_hold:             # isotropic stage at the pressure until at rest
     kinetic_energy_fraction: 1.0e-4
     min_time: 0.02            # s
-    max_time: 0.5             # s
+    max_time: 0.2             # s
   inertial_number: 1.0e-3     # I = eps_dot d50 sqrt(rho t / p): sets the axial wall speed
   max_axial_strain: 0.15      # shear stage ends at this axial strain
   record_every_steps: 1000

@@ -67,8 +67,9 @@ scenarios:
 biaxial:
   walls_speeds: [0.05]
   pressure: 5000.0
-  isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.005, max_time: 0.05}
-  inertial_number: 1.0e-2
+  servo: {time: 2.0e-5, max_speed: 0.2}
+  isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.02, max_time: 0.05}
+  inertial_number: 3.0e-3
   max_axial_strain: 0.05
   record_every_steps: 20
   analysis:
@@ -79,7 +80,7 @@ figures:
   seed: 0
   reference_speed: 0.05
   network_displacement: 3.3e-4
-  dpi: 80
+  dpi: 100
 
 resources:
   specimen: {threads: 1, mem_mb: 1000, runtime: 10}

@@ -168,6 +168,9 @@ class Simulation:
         self.wall_seconds = 0.0
         self.stop_reason = None
         self._pressure_table = (np.zeros(1), np.zeros(1))
+        # energies below this are round-off for the guard: a millionth of the energy of a
+        # contact compressed by the smallest radius
+        self.energy_floor = 1e-6 * self.material.normal_stiffness * self.grain_radius_min**2
 
     # -- assembly ---------------------------------------------------------------------
     def _set_particles(self, x, y, radius, vx, vy, omega, kind, angle=None):
@@ -442,6 +445,12 @@ class Simulation:
                 and self._servos_settled(stop.get("force_tolerance", 0.01))
             ):
                 return "kinetic_energy"
+        if "kinetic_energy_threshold" in stop and stage_time >= stop.get("min_time", 0.0) - eps:
+            # for a stage that starts at rest, where a fraction of the peak means little
+            ke = record["kinetic_relative"]
+            tolerance = stop.get("force_tolerance", 0.01)
+            if ke <= stop["kinetic_energy_threshold"] and self._servos_settled(tolerance):
+                return "kinetic_energy"
         return None
 
     def _servos_settled(self, tolerance):
@@ -687,7 +696,7 @@ class Simulation:
         fraction = self.scene["guards"]["energy_growth_fraction"]
         # scale: the work put in and the energy there was; a floor keeps a resting start
         # (no work yet) from tripping on round-off
-        scale = max(self._energy_scale, 1e-12)
+        scale = max(self._energy_scale, self.energy_floor)
         if self._energy_excess > fraction * scale:
             t = self.accumulators[2]
             msg = (

@@ -131,19 +131,21 @@ def load_scene(scene):
                 "displacement",
                 "time",
                 "kinetic_energy_fraction",
+                "kinetic_energy_threshold",
                 "axial_strain",
                 "max_time",
             )
         ):
             raise SceneError(
                 f"scene field 'stages.{k}.stop': give displacement, time, axial_strain, "
-                "kinetic_energy_fraction or max_time"
+                "kinetic_energy_fraction, kinetic_energy_threshold or max_time"
             )
         if "displacement" in stop:
             stop.setdefault("wall", "bottom")
-        if "kinetic_energy_fraction" in stop and "max_time" not in stop:
+        at_rest = "kinetic_energy_fraction" in stop or "kinetic_energy_threshold" in stop
+        if at_rest and "max_time" not in stop:
             raise SceneError(
-                f"scene field 'stages.{k}.stop.max_time' is required with kinetic_energy_fraction"
+                f"scene field 'stages.{k}.stop.max_time' is required with a kinetic-energy stop"
             )
     return scene
 

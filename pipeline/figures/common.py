@@ -46,11 +46,14 @@ def new_figure(width: float = 6.4, height: float = 4.2) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def draw_box(ax, box: dict, sides=("left", "right", "bottom", "top")) -> None:
-    """Draw the wall lines (m; NaN walls, replaced by membranes, are skipped) in mm."""
+def draw_box(ax, box: dict, x_extent=None, sides=("left", "right", "bottom", "top")) -> None:
+    """Draw the wall lines (m) in mm. Walls replaced by membranes (NaN) are skipped; the top
+    and bottom lines then span ``x_extent`` (m, e.g. the particles' x range)."""
     lo_x, hi_x = box.get("left", np.nan), box.get("right", np.nan)
     lo_y, hi_y = box.get("bottom", np.nan), box.get("top", np.nan)
     ext_x = [v for v in (lo_x, hi_x) if np.isfinite(v)]
+    if len(ext_x) < 2 and x_extent is not None:
+        ext_x = list(x_extent)
     ext_y = [v for v in (lo_y, hi_y) if np.isfinite(v)]
     if not ext_x or not ext_y:
         return
@@ -121,9 +124,9 @@ def draw_force_network(ax, snap: dict, box: dict | None = None, max_width: float
     kind = np.asarray(snap.get("kind", np.zeros(x.shape, dtype=int)))
     if np.any(kind == 1):
         ax.plot(x[kind == 1], y[kind == 1], ".", ms=1.0, color=MEMBRANE_COLOUR)
-    if box is not None:
-        draw_box(ax, box)
     pad = r.max() if r.size else 0.0
+    if box is not None:
+        draw_box(ax, box, x_extent=((x.min() - pad) / MM, (x.max() + pad) / MM))
     ax.set_xlim(x.min() - pad, x.max() + pad)
     ax.set_ylim(y.min() - pad, y.max() + pad)
     ax.set_aspect("equal")

@@ -164,8 +164,9 @@ def specimen_picture(arrays: dict, box: dict, title: str):
     aspect = (np.ptp(y) + 1e-12) / (np.ptp(x) + 1e-12)
     fig = new_figure(width=4.2, height=min(9.0, 4.2 * aspect * 0.9 + 0.6))
     ax = fig.add_subplot()
-    draw_disks(ax, x, y, arrays["radius"], arrays.get("kind"))
-    draw_box(ax, box)
+    r = np.asarray(arrays["radius"], dtype=float)
+    draw_disks(ax, x, y, r, arrays.get("kind"))
+    draw_box(ax, box, x_extent=(float(np.min(x - r)), float(np.max(x + r))))
     ax.set_title(title, fontsize=10)
     return fig
 
