@@ -96,7 +96,7 @@ figures:
 
 resources:                    # per rule: threads, memory (MB), run time (minutes)
   specimen: {threads: 1, mem_mb: 2000, runtime: 30}
-  compact: {threads: 2, mem_mb: 4000, runtime: 1440}
-  biaxial: {threads: 2, mem_mb: 4000, runtime: 1440}
+  compact: {threads: 1, mem_mb: 4000, runtime: 1440}   # the solver is serial: two jobs at once
+  biaxial: {threads: 1, mem_mb: 4000, runtime: 1440}
   aggregate: {threads: 2, mem_mb: 8000, runtime: 60}
   figures: {threads: 1, mem_mb: 4000, runtime: 60}

@@ -18,10 +18,18 @@ from numba import njit
 def _cell_grid(position, radius, skin):
     n = position.shape[0]
     cell_size = 2.0 * radius.max() + skin
-    xmin = position[:, 0].min()
-    ymin = position[:, 1].min()
-    xmax = position[:, 0].max()
-    ymax = position[:, 1].max()
+    # explicit loops: numba's min()/max() on a strided column are several times slower
+    xmin = position[0, 0]
+    xmax = xmin
+    ymin = position[0, 1]
+    ymax = ymin
+    for i in range(1, n):
+        x = position[i, 0]
+        y = position[i, 1]
+        xmin = min(xmin, x)
+        xmax = max(xmax, x)
+        ymin = min(ymin, y)
+        ymax = max(ymax, y)
     nx = max(1, min(int((xmax - xmin) / cell_size) + 1, 1 << 15))
     ny = max(1, min(int((ymax - ymin) / cell_size) + 1, 1 << 15))
     cell_of = np.empty(n, dtype=np.int64)
@@ -45,13 +53,39 @@ def _cell_grid(position, radius, skin):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _is_candidate(i, j, position, radius, kind, skin):
-    if kind[i] != 0 and kind[j] != 0:
-        return False
-    dx = position[i, 0] - position[j, 0]
-    dy = position[i, 1] - position[j, 1]
-    reach = radius[i] + radius[j] + skin
-    return dx * dx + dy * dy < reach * reach
+def _excluded(i, j, kind):
+    return kind[i] != 0 and kind[j] != 0
+
+
+@njit(cache=True, error_model="numpy")
+def _row(i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_members, out, w):
+    """Neighbours j > i of particle i, appended to ``out`` from index ``w`` (when ``out`` is
+    long enough; else only counted). Returns the new end index."""
+    xi = position[i, 0]
+    yi = position[i, 1]
+    reach_i = radius[i] + skin
+    cx = cell_of[i] % nx
+    cy = cell_of[i] // nx
+    fill = out.shape[0] > 0
+    begin = w
+    for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
+        for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
+            cell = oy * nx + ox
+            for k in range(cell_start[cell], cell_start[cell + 1]):
+                j = cell_members[k]
+                dx = xi - position[j, 0]
+                dy = yi - position[j, 1]
+                reach = reach_i + radius[j]
+                # distance first, then the index test: fewer mispredicted branches
+                if dx * dx + dy * dy < reach * reach and j > i and not _excluded(i, j, kind):
+                    if fill:
+                        p = w  # insertion keeps the row sorted: rows are short
+                        while p > begin and out[p - 1] > j:
+                            out[p] = out[p - 1]
+                            p -= 1
+                        out[p] = j
+                    w += 1
+    return w
 
 
 @njit(cache=True, error_model="numpy")
@@ -66,45 +100,33 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
     which costs a third of the time of the pair loop.
     """
     n = position.shape[0]
-    old_start = old_start.astype(np.int64)
-    old_neighbour = old_neighbour.astype(np.int64)
     nx, ny, cell_of, cell_start, cell_members = _cell_grid(position, radius, skin)
-    count = np.zeros(n + 1, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int64)
+    nothing = np.empty(0, dtype=np.int64)
     for i in range(n):
-        cx = cell_of[i] % nx
-        cy = cell_of[i] // nx
-        c = 0
-        for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
-                cell = oy * nx + ox
-                for k in range(cell_start[cell], cell_start[cell + 1]):
-                    j = cell_members[k]
-                    if j > i and _is_candidate(i, j, position, radius, kind, skin):
-                        c += 1
-        count[i + 1] = c
-    for i in range(n):
-        count[i + 1] += count[i]
-    start = count
+        start[i + 1] = start[i] + _row(
+            i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_members, nothing, 0
+        )
     neighbour = np.empty(start[n], dtype=np.int64)
     for i in range(n):
-        cx = cell_of[i] % nx
-        cy = cell_of[i] // nx
-        w = start[i]
-        for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
-                cell = oy * nx + ox
-                for k in range(cell_start[cell], cell_start[cell + 1]):
-                    j = cell_members[k]
-                    if j > i and _is_candidate(i, j, position, radius, kind, skin):
-                        # insertion keeps each row sorted: rows are short
-                        p = w
-                        while p > start[i] and neighbour[p - 1] > j:
-                            neighbour[p] = neighbour[p - 1]
-                            p -= 1
-                        neighbour[p] = j
-                        w += 1
+        _row(
+            i,
+            position,
+            radius,
+            kind,
+            skin,
+            nx,
+            ny,
+            cell_of,
+            cell_start,
+            cell_members,
+            neighbour,
+            start[i],
+        )
     spring = np.zeros(start[n], dtype=np.float64)
     if old_start.shape[0] == n + 1:
+        old_start = old_start.astype(np.int64)
+        old_neighbour = old_neighbour.astype(np.int64)
         for i in range(n):
             a = old_start[i]
             a_end = old_start[i + 1]
@@ -115,6 +137,16 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
                 if a < a_end and old_neighbour[a] == j:
                     spring[b] = old_spring[a]
     return start.astype(np.uint64), neighbour.astype(np.uint64), spring
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _is_candidate(i, j, position, radius, kind, skin):
+    if _excluded(i, j, kind):
+        return False
+    dx = position[i, 0] - position[j, 0]
+    dy = position[i, 1] - position[j, 1]
+    reach = radius[i] + radius[j] + skin
+    return dx * dx + dy * dy < reach * reach
 
 
 @njit(cache=True, error_model="numpy")
