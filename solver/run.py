@@ -828,6 +828,15 @@ class _Progress:
             self.bar.close()
 
 
+def _same_scene(stored, scene):
+    """Whether a partial store's scene is this one (compared as JSON, as stored)."""
+    import json
+
+    return json.dumps(stored, sort_keys=True) == json.dumps(
+        json.loads(json.dumps(scene)), sort_keys=True
+    )
+
+
 def run_scene(scene, out_path, *, resume=True, progress=None):
     """Run a scene and write its store at ``out_path``; returns a summary dict.
 
@@ -848,6 +857,9 @@ def run_scene(scene, out_path, *, resume=True, progress=None):
             saved = store.read_checkpoint()
         except Exception:  # unreadable partial store: start again
             store, saved = None, None
+        if saved is not None and not _same_scene(store.root.attrs.get("scene"), scene):
+            warnings.warn(f"{partial} holds a run of another scene: starting afresh", stacklevel=2)
+            saved = None
         if saved is not None:
             sim = Simulation(scene, store)
             sim.restore(*saved)
