@@ -420,6 +420,23 @@ class Simulation:
             return None
         return max(1, int(math.ceil(min(candidates) - 1e-6)))
 
+    def stage_progress(self):
+        """How far the current stage is towards its stop condition, 0..1, or None."""
+        stop = self.scene["stages"][self.stage_index]["stop"]
+        stage_time = self.accumulators[2] - self.stage_start_time
+        parts = []
+        if "displacement" in stop and stop["displacement"] > 0:
+            parts.append(self.displacement(stop["wall"]) / stop["displacement"])
+        for key in ("time", "max_time"):
+            if key in stop:
+                parts.append(stage_time / stop[key])
+        if "axial_strain" in stop:
+            height = self.walls.position[3] - self.walls.position[2]
+            parts.append((self.stage_height0 - height) / self.stage_height0 / stop["axial_strain"])
+        if not parts:
+            return None
+        return min(max(max(parts), 0.0), 1.0)
+
     def _stage_finished(self, record):
         stage = self.scene["stages"][self.stage_index]
         stop = stage["stop"]
@@ -786,7 +803,12 @@ class Simulation:
 
 
 class _Progress:
-    """A progress bar on a terminal, a plain log line every few seconds otherwise."""
+    """A progress bar on a terminal, a plain log line every few seconds otherwise.
+
+    Shows the stage, step, simulated time, steps per second and the stage's ETA, estimated
+    from how far the stage is towards its stop condition (displacement, time, axial strain or
+    its time limit).
+    """
 
     def __init__(self, mode, name):
         self.mode = mode
@@ -794,30 +816,43 @@ class _Progress:
             self.mode = "bar" if sys.stderr.isatty() else "log"
         self.name = name
         self.bar = None
-        self.last = 0.0
+        self.last = -1e9
         self.t0 = wallclock.perf_counter()
         self.step0 = None
+        self.stage = None
 
     def __call__(self, sim):
         if self.mode == "none":
             return
-        if self.step0 is None:
-            self.step0 = sim.step
         now = wallclock.perf_counter()
+        if self.stage != sim.stage_index:
+            self.stage = sim.stage_index
+            self.step0 = sim.step
+            self.t0 = now
         elapsed = max(now - self.t0, 1e-9)
         rate = (sim.step - self.step0) / elapsed
-        stage = sim.scene["stages"][sim.stage_index]
+        name = sim.scene["stages"][sim.stage_index]["name"]
+        fraction = sim.stage_progress()
+        eta = ""
+        if fraction is not None and fraction > 0:
+            eta = f", stage {100 * fraction:.0f} %, ETA {elapsed * (1 - fraction) / fraction:.0f} s"
         text = (
-            f"{self.name}: stage {stage['name']} step {sim.step} t = "
-            f"{sim.accumulators[2]:.4e} s, {rate:,.0f} steps/s"
+            f"{self.name}: stage {name} step {sim.step} t = {sim.accumulators[2]:.4e} s, "
+            f"{rate:,.0f} steps/s{eta}"
         )
         if self.mode == "bar":
             from tqdm import tqdm
 
             if self.bar is None:
-                self.bar = tqdm(total=None, unit="step", desc=self.name, file=sys.stderr)
-            self.bar.n = sim.step
-            self.bar.set_postfix_str(f"{stage['name']} t={sim.accumulators[2]:.4e}s")
+                self.bar = tqdm(
+                    total=100,
+                    unit="%",
+                    desc=self.name,
+                    file=sys.stderr,
+                    bar_format="{desc} {bar} {postfix}",
+                )
+            self.bar.n = round(100 * fraction) if fraction is not None else 0
+            self.bar.set_postfix_str(text.split(": ", 1)[1])
             self.bar.refresh()
         elif now - self.last > 5.0:
             print(text, file=sys.stderr, flush=True)
