@@ -245,3 +245,133 @@ properties:
       biaxial: {$ref: "#/$defs/rule_resources"}
       aggregate: {$ref: "#/$defs/rule_resources"}
       figures: {$ref: "#/$defs/rule_resources"}
+
+  numerics_study:
+    description: >
+      integrator accuracy (rule accuracy) and stability (rule stability); docs/numerics.md.
+      Integrator labels: verlet, gear5_316 (Gear-5, alpha0 = 3/16), gear5_320 (alpha0 = 3/20).
+    type: object
+    additionalProperties: false
+    required: [integrators, accuracy, stability, resources]
+    properties:
+      integrators:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [verlet, gear5_316, gear5_320]}
+      accuracy:
+        type: object
+        additionalProperties: false
+        required: [time_step_fractions, paper, tolerance, micro, macro]
+        properties:
+          time_step_fractions:                                        # dt / dt_c
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 2.0}
+          time_steps:                                                 # s
+            type: array
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}
+          paper:
+            type: object
+            additionalProperties: false
+            required: [integrator, time_step]
+            properties:
+              integrator: {enum: [verlet, gear5_316, gear5_320]}
+              time_step: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}   # s
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+          micro:
+            type: object
+            additionalProperties: false
+            required: [radius, speed, tangential_ratio, friction]
+            properties:
+              radius: {type: number, exclusiveMinimum: 0, maximum: 1.0}             # m
+              speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}            # m/s
+              tangential_ratio: {type: number, exclusiveMinimum: 0, maximum: 1000.0}
+              friction: {type: number, exclusiveMinimum: 0, maximum: 10.0}
+          macro:
+            type: object
+            additionalProperties: false
+            required: [n, seeds, speed, records, grid_points, final_fraction, jam_force_fraction,
+                       reference, floor_perturbation, spread, timing_repeats]
+            properties:
+              n: {type: integer, minimum: 2, maximum: 1000000}
+              seeds:
+                type: array
+                minItems: 2
+                uniqueItems: true
+                items: {type: integer, minimum: 0, maximum: 4294967295}
+              speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}            # m/s
+              records: {type: integer, minimum: 10, maximum: 100000}
+              grid_points: {type: integer, minimum: 10, maximum: 100000}
+              final_fraction: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+              jam_force_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1.0}
+              reference:
+                type: object
+                additionalProperties: false
+                required: [integrator, time_step]
+                properties:
+                  integrator: {enum: [verlet, gear5_316, gear5_320]}
+                  time_step: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}   # s
+              floor_perturbation: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+              spread:
+                type: object
+                additionalProperties: false
+                required: [integrator, time_step_fraction]
+                properties:
+                  integrator: {enum: [verlet, gear5_316, gear5_320]}
+                  time_step_fraction: {type: number, exclusiveMinimum: 0, maximum: 2.0}
+              timing_repeats: {type: integer, minimum: 1, maximum: 20}
+      stability:
+        type: object
+        additionalProperties: false
+        required: [n, seed, dt_fractions, speed, hold_steps, hold_time, ramp_time, records,
+                   growth, cases]
+        properties:
+          n: {type: integer, minimum: 2, maximum: 100000}
+          seed: {type: integer, minimum: 0, maximum: 4294967295}
+          integrators:
+            description: omitted = numerics_study.integrators
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [verlet, gear5_316, gear5_320]}
+          dt_fractions:                                               # dt / dt_c
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+          speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}                # m/s
+          hold_steps: {type: integer, minimum: 1, maximum: 100000000}
+          hold_time: {type: number, minimum: 0, maximum: 100.0}                     # s
+          ramp_time: {type: number, exclusiveMinimum: 0, maximum: 100.0}            # s
+          records: {type: integer, minimum: 2, maximum: 100000}
+          growth: {type: number, exclusiveMinimum: 1.0, maximum: 1.0e+6}
+          cases:
+            type: array
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [name]
+              properties:
+                name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
+                stiffness_factor: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6}
+                speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}          # m/s
+                radius_ratio: {type: number, minimum: 1.0, maximum: 1000.0}
+                damping_ratio: {type: number, minimum: 0, maximum: 100.0}
+                friction: {type: number, minimum: 0, maximum: 10.0}
+                membrane: {type: boolean}
+                bond_stiffness_factor: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6}
+                membrane_density_factor: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6}
+      resources:
+        type: object
+        additionalProperties: false
+        required: [accuracy_runs, accuracy_micro, accuracy, stability_case, stability]
+        properties:
+          accuracy_runs: {$ref: "#/$defs/rule_resources"}
+          accuracy_micro: {$ref: "#/$defs/rule_resources"}
+          accuracy: {$ref: "#/$defs/rule_resources"}
+          stability_case: {$ref: "#/$defs/rule_resources"}
+          stability: {$ref: "#/$defs/rule_resources"}

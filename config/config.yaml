@@ -100,3 +100,59 @@ resources:                    # per rule: threads, memory (MB), run time (minute
   biaxial: {threads: 1, mem_mb: 4000, runtime: 1440}
   aggregate: {threads: 2, mem_mb: 8000, runtime: 60}
   figures: {threads: 1, mem_mb: 4000, runtime: 60}
+
+numerics_study:               # integrator accuracy and stability (rules accuracy, stability; docs/numerics.md)
+  integrators: [verlet, gear5_316, gear5_320]   # velocity Verlet; Gear-5 with alpha0 = 3/16, 3/20
+  accuracy:                   # work-precision: errors against closed forms and a reference run
+    time_step_fractions: [0.2, 0.1, 0.05, 0.02, 0.01, 0.005, 0.002]   # dt / dt_c (dt_c/5 .. dt_c/500)
+    time_steps: [1.0e-7]      # s, absolute steps added to the sweep (the paper's)
+    paper: {integrator: gear5_316, time_step: 1.0e-7}   # the baseline of the speed-up
+    tolerance: 0.01           # the recommendation's error bound (relative)
+    micro:                    # two-disk head-on collision and oblique disk-wall impact
+      radius: 5.0e-4          # m, disk radius (the smallest grain: it sets dt_c)
+      speed: 1.0              # m/s, relative approach speed (pair) and normal speed (wall)
+      tangential_ratio: 5.0   # wall impact v_t / v_n: slides throughout (> 3 mu (1 + e) = 3)
+      friction: 0.5           # wall impact mu
+    macro:                    # scenario-1 compaction of a small specimen
+      n: 500                  # disks; box and displacement = the study's x sqrt(n / specimen.n)
+      seeds: [0, 1, 2]        # the sweep runs on the first; the seed spread on all
+      speed: 0.2              # m/s, wall speed
+      records: 200            # time-series records per run (at the same times for every dt)
+      grid_points: 200        # common displacement grid of the force-curve error
+      final_fraction: 0.1     # final force = mean F_bottom over the last 10 % of u
+      jam_force_fraction: 0.05   # jamming area fraction: where F_bottom first exceeds 5 % of the reference's final force
+      reference: {integrator: gear5_316, time_step: 2.5e-8}   # s, 4x finer than the paper's
+      floor_perturbation: 1.0e-6   # chaos floor: the reference rerun with dt x (1 + 1e-6)
+      spread: {integrator: verlet, time_step_fraction: 0.02}   # seed spread at dt_c/50
+      timing_repeats: 3       # wall clock = best of this many identical runs
+  stability:                  # stability map: cases x integrators x dt/dt_c
+    n: 100                    # disks (box scaled from specimen.box to keep the area fraction)
+    seed: 0
+    dt_fractions: [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]   # dt / dt_c (the solver's dt_c)
+    speed: 0.5                # m/s, wall speed of the compaction stage (cases may override)
+    hold_steps: 2000          # steps held after loading, at least ...
+    hold_time: 2.0e-3         # s ... and at least this long
+    ramp_time: 1.0e-3         # s, pressure ramp of the membrane cases (to scenarios.membrane.pressure)
+    records: 100              # records per cell (the energy guard is checked at each)
+    growth: 10.0              # practical theory limit: amplitude growth x10 within hold_steps
+    cases:                    # name and variation of the study's material, loading or geometry
+      - {name: baseline}
+      - {name: kn_x10, stiffness_factor: 10.0}      # k_n and k_t x10 (gamma unchanged)
+      - {name: kn_x100, stiffness_factor: 100.0}
+      - {name: speed_1, speed: 1.0}                 # m/s
+      - {name: speed_5, speed: 5.0}
+      - {name: radius_1_20, radius_ratio: 20.0}     # radii log-uniform over 1:20
+      - {name: damping_0, damping_ratio: 0.0}       # gamma_n = gamma_t = 2 zeta omega0 (smallest pair)
+      - {name: damping_critical, damping_ratio: 1.0}
+      - {name: damping_x2_critical, damping_ratio: 2.0}
+      - {name: mu_0, friction: 0.0}                 # every friction coefficient
+      - {name: mu_1, friction: 1.0}
+      - {name: membrane, membrane: true}            # scenario-2 loading, the config's membrane
+      - {name: membrane_stiff, membrane: true, bond_stiffness_factor: 100.0}
+      - {name: membrane_light, membrane: true, membrane_density_factor: 1.0e-3}
+  resources:                  # per rule: threads, memory (MB), run time (minutes)
+    accuracy_runs: {threads: 2, mem_mb: 2000, runtime: 30}   # 2 = alone on the machine: clean timings
+    accuracy_micro: {threads: 1, mem_mb: 1000, runtime: 30}
+    accuracy: {threads: 1, mem_mb: 2000, runtime: 30}
+    stability_case: {threads: 1, mem_mb: 2000, runtime: 30}
+    stability: {threads: 1, mem_mb: 2000, runtime: 30}

@@ -88,3 +88,50 @@ resources:
   biaxial: {threads: 1, mem_mb: 2000, runtime: 30}
   aggregate: {threads: 2, mem_mb: 2000, runtime: 10}
   figures: {threads: 1, mem_mb: 2000, runtime: 10}
+
+numerics_study:
+  integrators: [verlet, gear5_316, gear5_320]
+  accuracy:
+    time_step_fractions: [0.2, 0.1, 0.02, 0.005]
+    time_steps: [1.0e-7]
+    paper: {integrator: gear5_316, time_step: 1.0e-7}
+    tolerance: 0.01
+    micro: {radius: 5.0e-4, speed: 1.0, tangential_ratio: 5.0, friction: 0.5}
+    macro:
+      n: 150
+      seeds: [0, 1, 2]
+      speed: 0.5
+      records: 100
+      grid_points: 100
+      final_fraction: 0.1
+      jam_force_fraction: 0.05
+      reference: {integrator: gear5_316, time_step: 5.0e-8}
+      floor_perturbation: 1.0e-6
+      spread: {integrator: verlet, time_step_fraction: 0.02}
+      timing_repeats: 1
+  stability:
+    n: 40
+    seed: 0
+    dt_fractions: [0.1, 0.3, 0.7, 1.0, 2.0]
+    speed: 0.5
+    hold_steps: 500
+    hold_time: 5.0e-4
+    ramp_time: 5.0e-4
+    records: 50
+    growth: 10.0
+    cases:
+      - {name: baseline}
+      - {name: kn_x100, stiffness_factor: 100.0}
+      - {name: speed_5, speed: 5.0}
+      - {name: radius_1_20, radius_ratio: 20.0}
+      - {name: damping_0, damping_ratio: 0.0}
+      - {name: damping_x2_critical, damping_ratio: 2.0}
+      - {name: mu_1, friction: 1.0}
+      - {name: membrane_stiff, membrane: true, bond_stiffness_factor: 100.0}
+      - {name: membrane_light, membrane: true, membrane_density_factor: 1.0e-3}
+  resources:
+    accuracy_runs: {threads: 2, mem_mb: 1000, runtime: 10}
+    accuracy_micro: {threads: 1, mem_mb: 1000, runtime: 10}
+    accuracy: {threads: 1, mem_mb: 1000, runtime: 10}
+    stability_case: {threads: 1, mem_mb: 1000, runtime: 10}
+    stability: {threads: 1, mem_mb: 1000, runtime: 10}

@@ -37,7 +37,7 @@ DEFAULT_REPEATS = 3
 DEFAULT_SIZES = "1e4,1e5,1e6"
 CONTACT_SAMPLES = 10
 # particle-steps per timed repeat for the scaling sizes: N * steps is capped at this
-FULL_BUDGET = 2.0e9
+FULL_BUDGET = 1.0e9
 QUICK_BUDGET = 2.0e8
 MIN_SCALING_STEPS = 50
 
@@ -147,7 +147,9 @@ def load_reference(argument):
 
 
 def area_fraction(r, box):
-    return float(np.sum(np.pi * r**2) / ((box["right"] - box["left"]) * (box["top"] - box["bottom"])))
+    return float(
+        np.sum(np.pi * r**2) / ((box["right"] - box["left"]) * (box["top"] - box["bottom"]))
+    )
 
 
 def tile(x, y, r, box, n):
@@ -409,12 +411,12 @@ def run_benchmark(args, log):
         }
         compiled = {}
         if not args.skip_compile:
-            for name in args.configs:
-                if name in COMPILED or (name not in compiled and not compiled):
-                    probe = name if name in COMPILED else "verlet"
-                    if probe not in compiled:
-                        log(f"compile time ({probe}): two fresh interpreters ...")
-                        compiled[probe] = compile_seconds(probe, csv_path)
+            probes = [name if name in COMPILED else "verlet" for name in args.configs]
+            if args.sizes:
+                probes.append("verlet")
+            for probe in dict.fromkeys(probes):
+                log(f"compile time ({probe}): two fresh interpreters ...")
+                compiled[probe] = compile_seconds(probe, csv_path)
         reference_warm = {}
         for name in args.configs:
             integrator, mu, dense = CONFIGS[name]
@@ -422,7 +424,11 @@ def run_benchmark(args, log):
             if dense:
                 sim = start_simulation(
                     make_scene(
-                        name, ref_store, box, speed=DENSE_SPEED, displacement=args.dense_displacement
+                        name,
+                        ref_store,
+                        box,
+                        speed=DENSE_SPEED,
+                        displacement=args.dense_displacement,
                     )
                 )
                 log(
@@ -455,24 +461,26 @@ def run_benchmark(args, log):
         if "verlet" in by_name:
             v = by_name["verlet"]
             v["target_us_per_step"] = TARGETS["verlet_us_per_step"]
-            v["target_met"] = v["us_per_step"] <= TARGETS["verlet_us_per_step"]
+            v["target_met"] = bool(v["us_per_step"] <= TARGETS["verlet_us_per_step"])
             for other in records:
                 if other is not v:
                     other["ratio_to_verlet_per_step"] = other["us_per_step"] / v["us_per_step"]
             if "gear5" in by_name:
                 g = by_name["gear5"]
                 g["target_ratio_to_verlet"] = TARGETS["gear5_over_verlet"]
-                g["target_met"] = g["ratio_to_verlet_per_step"] <= TARGETS["gear5_over_verlet"]
+                g["target_met"] = bool(
+                    g["ratio_to_verlet_per_step"] <= TARGETS["gear5_over_verlet"]
+                )
         if "verlet-dense" in by_name:
             d = by_name["verlet-dense"]
             d["target_ns_per_contact"] = TARGETS["dense_ns_per_contact"]
-            d["target_met"] = (
+            d["target_met"] = bool(
                 d["ns_per_contact"] is not None
                 and d["ns_per_contact"] <= TARGETS["dense_ns_per_contact"]
             )
         if "verlet-frictionless-walls-only" in by_name and "verlet" in by_name:
             f = by_name["verlet-frictionless-walls-only"]
-            f["cheaper_than_verlet"] = f["us_per_step"] < by_name["verlet"]["us_per_step"]
+            f["cheaper_than_verlet"] = bool(f["us_per_step"] < by_name["verlet"]["us_per_step"])
 
         # scaling: tiled specimens, each against the reference timed over the same window
         for n in args.sizes:
@@ -506,7 +514,9 @@ def run_benchmark(args, log):
                 record["ns_per_particle_step"] / base["ns_per_particle_step"]
             )
             record["target_cost_ratio"] = TARGETS["scaling_ratio_1e6"]
-            record["target_met"] = record["cost_ratio_to_2658"] <= TARGETS["scaling_ratio_1e6"]
+            record["target_met"] = bool(
+                record["cost_ratio_to_2658"] <= TARGETS["scaling_ratio_1e6"]
+            )
             records.append(record)
             log(format_record(record))
     return records
@@ -522,7 +532,8 @@ def format_record(rec):
         f"(median {rec['us_per_step_median']:.2f}) "
         f"{rec['particle_steps_per_second']:.3e} particle-steps/s "
         f"{rec['ns_per_particle_step']:.2f} ns/particle-step "
-        f"contacts/step {rec['contacts_per_step']:.0f} (pairs {rec['neighbour_pairs_per_step']:.0f}) "
+        f"contacts/step {rec['contacts_per_step']:.0f} "
+        f"(pairs {rec['neighbour_pairs_per_step']:.0f}) "
         f"{num(rec['ns_per_contact'], '.1f')} ns/contact "
         f"compile cold {num(rec['compile_seconds_cold'], '.2f')} s "
         f"cached {num(rec['compile_seconds_cached'], '.2f')} s"
@@ -672,7 +683,23 @@ def _profile_loops():
             for i in prange(position.shape[0]):
                 row(position, radius, start, neighbour, kn, out, i)
 
+    @njit
+    def drift_serial(reps, position, velocity, dt):
+        for _ in range(reps):
+            for i in range(position.shape[0]):
+                for k in range(3):
+                    position[i, k] += dt * velocity[i, k]
+
+    @njit(parallel=True)
+    def drift_parallel(reps, position, velocity, dt):
+        for _ in range(reps):
+            for i in prange(position.shape[0]):
+                for k in range(3):
+                    position[i, k] += dt * velocity[i, k]
+
     return {
+        "drift_serial": drift_serial,
+        "drift_parallel": drift_parallel,
         "verlet_predict": verlet_predict_loop,
         "verlet_correct": verlet_correct_loop,
         "gear_predict": gear_predict_loop,
@@ -712,7 +739,7 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
 
     rows = []
 
-    def add(kernel, us_call, calls=1.0, note=""):
+    def add(kernel, us_call, calls=1.0, note="", summed=True):
         us = us_call * calls
         rows.append(
             {
@@ -722,6 +749,7 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
                 "calls_per_step": calls,
                 "us_per_step": us,
                 "share_of_step": us / step_us if step_us else None,
+                "in_sum": summed,
                 "note": note,
             }
         )
@@ -767,15 +795,13 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
     )
     evaluate = per_call(
         "evaluate_forces",
-        lambda: (
-            lambda s: (*parts(s)[:6], s._pressure_now(), s.particles.velocity)
-        )(fresh()),
+        lambda: (lambda s: (*parts(s)[:6], s._pressure_now(), s.particles.velocity))(fresh()),
     )
     pair = per_call(
         "pair_forces",
-        lambda: (
-            lambda s: (s.particles, s.neighbours, s.material, dt, s.particles.velocity)
-        )(fresh()),
+        lambda: (lambda s: (s.particles, s.neighbours, s.material, dt, s.particles.velocity))(
+            fresh()
+        ),
     )
     wall = per_call(
         "wall_forces",
@@ -784,7 +810,7 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         )(fresh()),
     )
     zero = per_call("zero_forces", lambda: (fresh().particles,))
-    add("evaluate_forces (total of the next three)", evaluate, 1.0, "not added to the sum")
+    add("evaluate_forces (total of the next three)", evaluate, 1.0, "", summed=False)
     add("  pair_forces", pair)
     add("  wall_forces + wall_work_end", wall)
     add("  force zeroing and the rest of evaluate_forces", max(evaluate - pair - wall, 0.0), 1.0,
@@ -802,19 +828,14 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         )(fresh()),
     )
     add("verlet_correct", per_call("verlet_correct", lambda: (fresh().particles, dt)))
-    rebuild_s = math.inf
-    for _ in range(5):
-        s = fresh()
-        t0 = time.perf_counter()
-        s._rebuild()
-        rebuild_s = min(rebuild_s, time.perf_counter() - t0)
+    rebuild_s = _rebuild_seconds(sim)
     add(
         "neighbour rebuild (run._rebuild)",
         rebuild_s * 1e6,
         rebuilds_per_step,
         f"{rebuild_s * 1e3:.2f} ms per rebuild, {rebuilds_per_step * 1e4:.2f} per 10^4 steps",
     )
-    summed = sum(r["us_per_step"] for r in rows if r["kernel"] != rows[3]["kernel"])
+    summed = sum(r["us_per_step"] for r in rows if r["in_sum"])
     add(
         "step loop, Python calls and the rest",
         max(step_us - summed, 0.0),
@@ -832,21 +853,29 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         )
         extra["gear_correct_us"] = per_call(
             "gear_correct",
-            lambda: (copy.deepcopy(gear_sim).particles, dt, float(gear_sim.scene["integrator"]["alpha0"])),
+            lambda: (
+                copy.deepcopy(gear_sim).particles,
+                dt,
+                float(gear_sim.scene["integrator"]["alpha0"]),
+            ),
         )
     return rows, extra
 
 
 def threads_check(sim, loops, reps):
-    """Serial vs prange (1 and 2 threads) of the normal-force part of the pair loop."""
+    """Serial vs prange (1 and 2 threads) of two loops shaped like the step's: the
+    normal-force part of the pair loop (a gather over the rows of the neighbour list, no
+    scatter) and a per-particle pass (the drift of ``verlet_predict``)."""
     import numba
 
     p = sim.particles
     nb = sim.neighbours
     out = np.zeros(nb.neighbour.shape[0])
-    args = (p.position, p.radius, nb.start, nb.neighbour, sim.material.normal_stiffness, out)
+    pair_args = (p.position, p.radius, nb.start, nb.neighbour, sim.material.normal_stiffness, out)
+    drift_args = (p.position.copy(), p.velocity.copy(), sim.dt)
     result = {
-        "serial_us": 1e6 * _best_per_call(loops["normal_serial"], lambda: args, reps),
+        "pair_serial_us": 1e6 * _best_per_call(loops["normal_serial"], lambda: pair_args, reps),
+        "particle_serial_us": 1e6 * _best_per_call(loops["drift_serial"], lambda: drift_args, reps),
         "threading_layer": None,
     }
     available = numba.config.NUMBA_NUM_THREADS
@@ -854,8 +883,11 @@ def threads_check(sim, loops, reps):
     try:
         for k in sorted({1, min(2, available)}):
             numba.set_num_threads(k)
-            result[f"prange_{k}_threads_us"] = 1e6 * _best_per_call(
-                loops["normal_parallel"], lambda: args, reps
+            result[f"pair_prange_{k}_threads_us"] = 1e6 * _best_per_call(
+                loops["normal_parallel"], lambda: pair_args, reps
+            )
+            result[f"particle_prange_{k}_threads_us"] = 1e6 * _best_per_call(
+                loops["drift_parallel"], lambda: drift_args, reps
             )
         result["threading_layer"] = numba.threading_layer()
     finally:
@@ -864,32 +896,64 @@ def threads_check(sim, loops, reps):
     return result
 
 
+PROFILE_WINDOW = 2000  # steps timed around the profiled state
+
+
 def run_profile(args, log):
+    """Per-kernel times at the reference's loose state (the middle of the benchmark window)
+    and its dense state, or with ``--profile-n`` at a tiled specimen's loose state."""
     x, y, r, box, source, note = load_reference(args.particles)
     if note:
         log(f"note: {note}")
     loops = _profile_loops()
-    out = {"particles_source": source, "note": note, "states": []}
+    n = args.profile_n or x.size
+    out = {"particles_source": source, "note": note, "particles": int(n), "states": []}
+    reps = max(3, int(args.reps * x.size / n))
     with tempfile.TemporaryDirectory(prefix="biaxdem-bench-") as tmp:
         store = write_store(Path(tmp) / "reference.zarr", x, y, r)
-        loose = start_simulation(make_scene("verlet", store, box))
+        states = []
+        if n == x.size:
+            pbox = box
+            pstore = store
+            window = args.steps
+        else:
+            tx, ty, tr, pbox = tile(x, y, r, box, n)
+            pstore = write_store(Path(tmp) / "tiled.zarr", tx, ty, tr)
+            window = scaling_steps(n, args.steps, quick=True)
+        # loose: the middle of the benchmark window, where the contacts are near their mean
+        loose = start_simulation(make_scene("verlet", pstore, pbox))
         loose.advance(args.warmup)
-        gear = start_simulation(make_scene("gear5", store, box))
+        gear = start_simulation(make_scene("gear5", pstore, pbox))
         gear.advance(args.warmup)
-        dense = start_simulation(
-            make_scene("verlet-dense", store, box, DENSE_SPEED, args.dense_displacement)
-        )
-        log(f"dense state: compressing at {DENSE_SPEED} m/s to u = {args.dense_displacement} m")
-        compress(dense, args.dense_displacement, DENSE_SPEED)
-        dense.advance(args.warmup)
-        for label, sim, gear_sim in (("loose", loose, gear), ("dense", dense, None)):
-            record = benchmark(f"verlet-{label}", sim, args.steps, args.repeats)
+        run = benchmark("verlet-window", loose, window, 1)
+        loose.advance(window // 2)
+        gear.advance(window // 2)
+        states.append(("loose", loose, gear, run["rebuilds_per_repeat"] / window))
+        if n == x.size:
+            dense = start_simulation(
+                make_scene("verlet-dense", store, box, DENSE_SPEED, args.dense_displacement)
+            )
+            log(f"dense state: compressing at {DENSE_SPEED} m/s to u = {args.dense_displacement} m")
+            compress(dense, args.dense_displacement, DENSE_SPEED)
+            dense.advance(args.warmup)
+            run = benchmark("verlet-window", dense, args.steps, 1)
+            dense.advance(args.steps // 2)
+            states.append(("dense", dense, None, run["rebuilds_per_repeat"] / args.steps))
+        for label, sim, gear_sim, rebuilds in states:
+            local = min(PROFILE_WINDOW, window)
+            record = benchmark(f"verlet-{label}", sim, local, args.repeats)
+            # the measured step the kernels are compared with: without rebuilds (those are
+            # added at the rate of the whole benchmark window)
             step_us = record["us_per_step"]
-            rebuilds = record["rebuilds_per_repeat"] / record["steps"]
-            rows, extra = kernel_profile(label, sim, gear_sim, loops, args.reps, step_us, rebuilds)
+            if record["rebuilds_per_repeat"] == 0:
+                rebuild_us = _rebuild_seconds(sim) * 1e6
+                step_us += rebuild_us * rebuilds
+            rows, extra = kernel_profile(label, sim, gear_sim, loops, reps, step_us, rebuilds)
             state = {
                 "state": label,
+                "particles": int(sim.n),
                 "us_per_step": step_us,
+                "timed_steps": local,
                 "contacts_per_step": record["contacts_per_step"],
                 "neighbour_pairs_per_step": record["neighbour_pairs_per_step"],
                 "rebuilds_per_step": rebuilds,
@@ -897,12 +961,26 @@ def run_profile(args, log):
                 **extra,
             }
             if gear_sim is not None:
-                g = benchmark("gear5-loose", gear_sim, args.steps, args.repeats)
-                state["gear5_us_per_step"] = g["us_per_step"]
-            state["threads"] = threads_check(sim, loops, args.reps)
+                g = benchmark("gear5-loose", gear_sim, local, args.repeats)
+                state["gear5_us_per_step"] = g["us_per_step"] + (
+                    _rebuild_seconds(gear_sim) * 1e6 * rebuilds
+                    if g["rebuilds_per_repeat"] == 0
+                    else 0.0
+                )
+            state["threads"] = threads_check(sim, loops, reps)
             out["states"].append(state)
             log(format_profile(state))
     return out
+
+
+def _rebuild_seconds(sim, repeats=5):
+    best = math.inf
+    for _ in range(repeats):
+        s = copy.deepcopy(sim)
+        t0 = time.perf_counter()
+        s._rebuild()
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def format_profile(state):
@@ -929,11 +1007,16 @@ def format_profile(state):
             f"{state['gear_correct_us']:.2f} us; gear5 step {state['gear5_us_per_step']:.2f} us"
         )
     t = state["threads"]
-    lines.append(
-        f"  threads (normal-force pass of the pair loop): serial {t['serial_us']:.2f} us, "
-        + ", ".join(f"{k}: {v:.2f} us" for k, v in t.items() if k.startswith("prange"))
-        + f" (layer {t['threading_layer']}, {t['available_threads']} threads available)"
-    )
+    for part, label in (("pair", "normal-force pass of the pair loop"), ("particle", "drift")):
+        lines.append(
+            f"  threads, {label}: serial {t[f'{part}_serial_us']:.2f} us, "
+            + ", ".join(
+                f"{k.split('_')[2]} thread(s) {v:.2f} us"
+                for k, v in t.items()
+                if k.startswith(f"{part}_prange")
+            )
+            + f" (prange, layer {t['threading_layer']})"
+        )
     return "\n".join(lines)
 
 
@@ -999,6 +1082,12 @@ def build_parser():
         help="time the kernels of one step one by one (N = 2658, loose and dense) instead",
     )
     parser.add_argument("--reps", type=int, default=2000, help="kernel calls per --profile timing")
+    parser.add_argument(
+        "--profile-n",
+        type=lambda v: int(float(v)),
+        default=None,
+        help="--profile a tiled specimen of this many disks (loose state only)",
+    )
     return parser
 
 

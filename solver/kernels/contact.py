@@ -61,7 +61,13 @@ def contact_force(
     if friction <= 0.0:
         return normal_force, 0.0, 0.0, dissipated
 
-    spring = tangential_spring + tangential_step_velocity * time_step
+    increment = tangential_step_velocity * time_step
+    approach = -normal_step_velocity * time_step  # overlap gained over the step
+    if overlap < approach:
+        # the surfaces met during this step: only the part of the step in contact stretches
+        # the spring (counting the whole step makes the tangential impulse first order in dt)
+        increment *= overlap / approach
+    spring = tangential_spring + increment
     dashpot = tangential_damping * reduced_mass * tangential_velocity
     tangential_force = -tangential_stiffness * spring - dashpot
     cap = friction * normal_force
