@@ -262,7 +262,7 @@ properties:
       accuracy:
         type: object
         additionalProperties: false
-        required: [time_step_fractions, paper, tolerance, micro, macro]
+        required: [time_step_fractions, paper, tolerance, stability_margin, micro, macro]
         properties:
           time_step_fractions:                                        # dt / dt_c
             type: array
@@ -281,6 +281,7 @@ properties:
               integrator: {enum: [verlet, gear5_316, gear5_320]}
               time_step: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}   # s
           tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+          stability_margin: {type: number, exclusiveMinimum: 0, maximum: 1.0}
           micro:
             type: object
             additionalProperties: false
@@ -359,6 +360,7 @@ properties:
                 name: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
                 stiffness_factor: {type: number, exclusiveMinimum: 0, maximum: 1.0e+6}
                 speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}          # m/s
+                displacement_factor: {type: number, exclusiveMinimum: 0, maximum: 10.0}
                 radius_ratio: {type: number, minimum: 1.0, maximum: 1000.0}
                 damping_ratio: {type: number, minimum: 0, maximum: 100.0}
                 friction: {type: number, minimum: 0, maximum: 10.0}

@@ -108,6 +108,7 @@ numerics_study:               # integrator accuracy and stability (rules accurac
     time_steps: [1.0e-7]      # s, absolute steps added to the sweep (the paper's)
     paper: {integrator: gear5_316, time_step: 1.0e-7}   # the baseline of the speed-up
     tolerance: 0.01           # the recommendation's error bound (relative)
+    stability_margin: 0.5     # ... and dt at most this fraction of the single-contact stability limit
     micro:                    # two-disk head-on collision and oblique disk-wall impact
       radius: 5.0e-4          # m, disk radius (the smallest grain: it sets dt_c)
       speed: 1.0              # m/s, relative approach speed (pair) and normal speed (wall)
@@ -128,7 +129,7 @@ numerics_study:               # integrator accuracy and stability (rules accurac
   stability:                  # stability map: cases x integrators x dt/dt_c
     n: 100                    # disks (box scaled from specimen.box to keep the area fraction)
     seed: 0
-    dt_fractions: [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]   # dt / dt_c (the solver's dt_c)
+    dt_fractions: [0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0]   # dt / dt_c (the solver's dt_c)
     speed: 0.5                # m/s, wall speed of the compaction stage (cases may override)
     hold_steps: 2000          # steps held after loading, at least ...
     hold_time: 2.0e-3         # s ... and at least this long
@@ -141,7 +142,7 @@ numerics_study:               # integrator accuracy and stability (rules accurac
       - {name: kn_x100, stiffness_factor: 100.0}
       - {name: speed_1, speed: 1.0}                 # m/s
       - {name: speed_5, speed: 5.0}
-      - {name: radius_1_20, radius_ratio: 20.0}     # radii log-uniform over 1:20
+      - {name: radius_1_20, radius_ratio: 20.0, displacement_factor: 0.5}   # radii log-uniform 1:20, half the strain (docs/numerics.md)
       - {name: damping_0, damping_ratio: 0.0}       # gamma_n = gamma_t = 2 zeta omega0 (smallest pair)
       - {name: damping_critical, damping_ratio: 1.0}
       - {name: damping_x2_critical, damping_ratio: 2.0}

@@ -96,10 +96,11 @@ numerics_study:
     time_steps: [1.0e-7]
     paper: {integrator: gear5_316, time_step: 1.0e-7}
     tolerance: 0.01
+    stability_margin: 0.5
     micro: {radius: 5.0e-4, speed: 1.0, tangential_ratio: 5.0, friction: 0.5}
     macro:
       n: 150
-      seeds: [0, 1, 2]
+      seeds: [0, 1]
       speed: 0.5
       records: 100
       grid_points: 100
@@ -123,14 +124,14 @@ numerics_study:
       - {name: baseline}
       - {name: kn_x100, stiffness_factor: 100.0}
       - {name: speed_5, speed: 5.0}
-      - {name: radius_1_20, radius_ratio: 20.0}
+      - {name: radius_1_20, radius_ratio: 20.0, displacement_factor: 0.5}
       - {name: damping_0, damping_ratio: 0.0}
       - {name: damping_x2_critical, damping_ratio: 2.0}
       - {name: mu_1, friction: 1.0}
       - {name: membrane_stiff, membrane: true, bond_stiffness_factor: 100.0}
       - {name: membrane_light, membrane: true, membrane_density_factor: 1.0e-3}
   resources:
-    accuracy_runs: {threads: 2, mem_mb: 1000, runtime: 10}
+    accuracy_runs: {threads: 1, mem_mb: 1000, runtime: 10}   # timings of a smoke test only
     accuracy_micro: {threads: 1, mem_mb: 1000, runtime: 10}
     accuracy: {threads: 1, mem_mb: 1000, runtime: 10}
     stability_case: {threads: 1, mem_mb: 1000, runtime: 10}

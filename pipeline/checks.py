@@ -18,7 +18,8 @@ containment
     the solver's overlap guard.
 wall balance (end of a membrane / force-controlled stage)
     ``|F_wall - p L| / (p L)`` for the bottom and top walls at the stage's last record, with
-    ``p`` the ``pressure`` series and ``L`` the ``wall_<side>_loaded_length`` series.
+    ``p`` the ``pressure`` series and ``L`` the ``wall_<side>_loaded_length`` series (the
+    ``wall_<side>_target`` series for stores without it).
 membrane balance (end of a membrane stage)
     for each chain the x components of the contact forces the grains exert on its particles
     against the x components of the pressure forces on them,
@@ -294,7 +295,10 @@ def wall_balance(
     out = []
     for side in sides:
         force = float(last[f"wall_{side}_force"])
-        target = float(last["pressure"]) * float(last[f"wall_{side}_loaded_length"])
+        if f"wall_{side}_loaded_length" in last:
+            target = float(last["pressure"]) * float(last[f"wall_{side}_loaded_length"])
+        else:  # older stores: the servo's own target
+            target = float(last[f"wall_{side}_target"])
         rel = abs(force - target) / max(abs(target), 1e-300)
         out.append(
             Check(
@@ -424,7 +428,9 @@ def inertial_number_check(value: float, limit: float = INERTIAL_LIMIT, store: st
 # store wrappers
 
 
-def _state_groups(path: str) -> list[tuple[str, dict]]:
+def _state_groups(path: str, series: pd.DataFrame | None = None) -> list[tuple[str, dict]]:
+    """(name, group) of every snapshot and the final state. A group without wall attrs gets
+    the wall lines of the series record nearest its step (NaN = removed wall)."""
     from pipeline.stores import open_store, read_group
 
     root = open_store(path)
@@ -434,6 +440,20 @@ def _state_groups(path: str) -> list[tuple[str, dict]]:
         out += [(f"snapshots/{k}", read_group(path, f"snapshots/{k}")) for k in keys]
     if "final" in root:
         out.append(("final", read_group(path, "final")))
+    if series is not None and len(series):
+        for _, group in out:
+            attrs = group.setdefault("attrs", {})
+            if attrs.get("walls") is None and "step" in series:
+                step = float(attrs.get("step", series["step"].iloc[-1]))
+                k = int(np.argmin(np.abs(series["step"].to_numpy(dtype=float) - step)))
+                lines = [
+                    float(
+                        series.get(f"wall_{s}_position", pd.Series([np.nan] * len(series))).iloc[k]
+                    )
+                    for s in SIDES
+                ]
+                attrs["walls"] = lines
+                attrs["walls_active"] = [int(np.isfinite(v)) for v in lines]
     return out
 
 
@@ -449,7 +469,7 @@ def compaction_checks(path: str, tolerance: float = TOLERANCE) -> list[Check]:
     attrs = read_attrs(path)
     series = read_series(path)
     stages = attrs.get("stages") or []
-    groups = _state_groups(path)
+    groups = _state_groups(path, series)
     checks = [containment(g, name) for name, g in groups]
     names = [s.get("name") for s in stages]
     scene_stages = _scene(attrs).get("stages", [])
@@ -518,9 +538,10 @@ def biaxial_checks(
 
     attrs = read_attrs(path)
     scene = _scene(attrs)
-    groups = _state_groups(path)
+    series = read_series(path)
+    groups = _state_groups(path, series)
     checks = [containment(g, name) for name, g in groups]
-    shear = stage_records(read_series(path), attrs["stages"], SHEAR_STAGE)
+    shear = stage_records(series, attrs["stages"], SHEAR_STAGE)
     curve = stress_strain(shear)
     pressure = float(np.nanmedian(shear["pressure"]))
     checks.append(lateral_stress(curve, pressure, tolerance))
@@ -538,19 +559,32 @@ def biaxial_checks(
     return checks
 
 
+def _guarded(function, path: str) -> list[Check]:
+    """``function(path)``, or one failed ``error`` check naming the exception when a store
+    cannot be checked (missing arrays or attrs), so that one store never stops the report."""
+    try:
+        return function(path)
+    except Exception as exc:  # noqa: BLE001 - reported as a failed check
+        return [Check("error", False, float("nan"), 0.0, f"{type(exc).__name__}: {exc}", path)]
+
+
 def run_checks(
     compaction_stores: list[str], biaxial_stores: list[str], threads: int = 1
 ) -> pd.DataFrame:
-    """Every check of every store, one row per check (columns of :class:`Check`)."""
+    """Every check of every store, one row per check (columns of :class:`Check`), read with
+    dask threads. A store that cannot be checked gives a failed ``error`` row."""
     import dask
 
-    tasks = [dask.delayed(compaction_checks)(p) for p in compaction_stores]
-    tasks += [dask.delayed(biaxial_checks)(p) for p in biaxial_stores]
+    tasks = [dask.delayed(_guarded)(compaction_checks, str(p)) for p in compaction_stores]
+    tasks += [dask.delayed(_guarded)(biaxial_checks, str(p)) for p in biaxial_stores]
     with warnings.catch_warnings():
         warnings.simplefilter("always", InertialNumberWarning)
         results = list(dask.compute(*tasks, scheduler="threads", num_workers=max(1, threads)))
     rows = [c.row() for checks in results for c in checks]
-    rows += [c.row() for c in speed_checks(list(compaction_stores))]
+    try:
+        rows += [c.row() for c in speed_checks([str(p) for p in compaction_stores])]
+    except Exception as exc:  # noqa: BLE001
+        rows.append(Check("error", False, float("nan"), 0.0, f"speed checks: {exc}").row())
     return pd.DataFrame(rows, columns=list(Check.__dataclass_fields__))
 
 

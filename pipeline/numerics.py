@@ -32,6 +32,7 @@ and pandas frames; the rules call them through thin scripts in ``pipeline/script
 from __future__ import annotations
 
 import copy
+import functools
 import itertools
 import json
 import math
@@ -188,46 +189,56 @@ def oblique_wall_impact(
 # linear stability of one contact (the integrators as the solver implements them)
 
 
-def verlet_matrix(h: float, zeta: float) -> np.ndarray:
+def verlet_matrix(h, zeta: float) -> np.ndarray:
     """One-step map of the solver's velocity Verlet for x'' = -w^2 x - 2 zeta w v.
 
-    State (x, v dt, a dt^2); h = w dt. The damping force is evaluated at v(t) + a(t) dt
-    (``eval_velocity``), as in ``solver.kernels.integrators.verlet_predict``.
+    State (x, v dt, a dt^2); h = w dt (a number or an array: the maps stacked, [..., 3, 3]).
+    The damping force is evaluated at v(t) + a(t) dt (``eval_velocity``), as in
+    ``solver.kernels.integrators.verlet_predict``.
     """
-    m = np.zeros((3, 3))
+    h = np.asarray(h, float)
+    m = np.zeros(h.shape + (3, 3))
     for k in range(3):
         x, v, a = np.eye(3)[k]
         v_half = v + 0.5 * a
         x_new = x + v_half
         e = v_half + 0.5 * a
         a_new = -h * h * x_new - 2.0 * zeta * h * e
-        m[:, k] = (x_new, v_half + 0.5 * a_new, a_new)
+        m[..., 0, k] = x_new
+        m[..., 1, k] = v_half + 0.5 * a_new
+        m[..., 2, k] = a_new
     return m
 
 
-def gear_matrix(h: float, zeta: float, alpha0: float = 3.0 / 16.0) -> np.ndarray:
+def gear_matrix(h, zeta: float, alpha0: float = 3.0 / 16.0) -> np.ndarray:
     """One-step map of the solver's six-value Gear predictor-corrector for the damped
-    oscillator (scaled derivatives r_k = dt^k x^(k) / k!; forces at the predicted r0, r1)."""
+    oscillator (scaled derivatives r_k = dt^k x^(k) / k!; forces at the predicted r0, r1);
+    ``h`` a number or an array (maps stacked, [..., 6, 6])."""
+    h = np.asarray(h, float)
     alpha = np.array(GEAR_ALPHA)
     alpha[0] = alpha0
     pascal = np.array([[comb(j, i) if j >= i else 0 for j in range(6)] for i in range(6)], float)
-    c = np.zeros(6)
-    c[0] = -0.5 * h * h
-    c[1] = -zeta * h
-    c[2] = -1.0
-    return (np.eye(6) + np.outer(alpha, c)) @ pascal
+    c = np.zeros(h.shape + (6,))
+    c[..., 0] = -0.5 * h * h
+    c[..., 1] = -zeta * h
+    c[..., 2] = -1.0
+    corrector = np.eye(6) + alpha[:, None] * c[..., None, :]
+    return corrector @ pascal
 
 
-def spectral_radius(integrator: str, h: float, zeta: float) -> float:
-    """Largest |eigenvalue| of the one-step map of ``integrator`` (a label) at h = w dt."""
+def spectral_radius(integrator: str, h, zeta: float):
+    """Largest |eigenvalue| of the one-step map of ``integrator`` (a label) at h = w dt
+    (a number, or an array of them)."""
     spec = integrator_scene(integrator)
     if spec["name"] == "verlet":
         m = verlet_matrix(h, zeta)
     else:
         m = gear_matrix(h, zeta, spec["alpha0"])
-    return float(np.max(np.abs(np.linalg.eigvals(m))))
+    rho = np.max(np.abs(np.linalg.eigvals(m)), axis=-1)
+    return float(rho) if np.ndim(rho) == 0 else rho
 
 
+@functools.lru_cache(maxsize=4096)
 def stability_limit(
     integrator: str, zeta: float = 0.0, growth: float | None = None, steps: int | None = None
 ) -> float:
@@ -235,28 +246,23 @@ def stability_limit(
 
     Strict (``growth`` None): the first w dt where the spectral radius exceeds 1 + 1e-9.
     Practical (``growth``, ``steps``): where the amplitude would grow by more than ``growth``
-    within ``steps`` steps, rho^steps > growth. Found by a scan (step 0.002) and bisection;
-    ``inf`` if bounded up to w dt = 8.
+    within ``steps`` steps, rho^steps > growth. Found on a grid (step 0.002 up to 8) and
+    refined by bisection; ``inf`` if bounded up to w dt = 8.
     """
     bound = 1.0 + 1e-9 if growth is None else float(growth) ** (1.0 / float(steps))
-
-    def unstable(h):
-        return spectral_radius(integrator, h, zeta) > bound
-
-    step = 0.002
-    h = step
-    while h <= 8.0:
-        if unstable(h):
-            lo, hi = h - step, h
-            for _ in range(40):
-                mid = 0.5 * (lo + hi)
-                if unstable(mid):
-                    hi = mid
-                else:
-                    lo = mid
-            return lo
-        h += step
-    return math.inf
+    grid = np.arange(1, 4001) * 0.002
+    bad = np.nonzero(spectral_radius(integrator, grid, float(zeta)) > bound)[0]
+    if bad.size == 0:
+        return math.inf
+    hi = float(grid[bad[0]])
+    lo = hi - 0.002
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if spectral_radius(integrator, mid, float(zeta)) > bound:
+            hi = mid
+        else:
+            lo = mid
+    return lo
 
 
 def contact_modes(scene: dict, radius: np.ndarray, kind: np.ndarray) -> list[dict]:
@@ -319,7 +325,7 @@ def theory_limit(modes: list[dict], integrator: str, dt_c: float, **kw) -> dict:
     Returns ``{limit, mode, omega_dt}``: the ratio, the mode that sets it and its w dt."""
     best = {"limit": math.inf, "mode": None, "omega_dt": math.nan}
     for m in modes:
-        h = stability_limit(integrator, m["zeta"], **kw)
+        h = stability_limit(integrator, round(m["zeta"], 12), **kw)
         ratio = h / m["omega"] / dt_c
         if ratio < best["limit"]:
             best = {"limit": ratio, "mode": m["mode"], "omega_dt": h}
@@ -972,18 +978,44 @@ def work_precision_table(micro: pd.DataFrame, macro: pd.DataFrame) -> pd.DataFra
                                    ascending=[False, True, True, False]).reset_index(drop=True)
 
 
+def study_theory_limits(config: dict) -> dict:
+    """Single-contact stability limit (strict, dt/dt_c) of each integrator for the study's
+    material and smallest grain (two disks of ``micro.radius``): ``{integrator: {limit,
+    mode}}``."""
+    from solver.scene import load_scene
+
+    micro = config["numerics_study"]["accuracy"]["micro"]
+    r = float(micro["radius"])
+    particles = {"x": [-2 * r, 2 * r], "y": [0.0, 0.0], "radius": [r, r]}
+    box = {"left": -0.1, "right": 0.1, "bottom": -0.1, "top": 0.1}
+    scene = load_scene(_free_scene(_material(config), particles, box, "verlet", 1e-7))
+    modes = contact_modes(scene, np.array([r, r]), np.zeros(2, int))
+    dt_c = scene_dt_c(scene)
+    out = {}
+    for integrator in config["numerics_study"]["integrators"]:
+        lim = theory_limit(modes, integrator, dt_c)
+        out[integrator] = {"limit": lim["limit"], "mode": lim["mode"]}
+    return out
+
+
 def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
     """The cheapest (integrator, time step) whose errors stay below the bounds.
 
-    A configuration qualifies when its compaction completed and, for it and every smaller
-    time step of the same integrator ("stays below"): every microscopic error <= tolerance,
-    and every judged macroscopic error <= max(tolerance, seed spread). Cheapest: smallest
-    compaction wall clock. The speed-up is against ``accuracy.paper`` (Gear-5 at 1e-7 s),
-    in wall clock and in steps.
+    A configuration qualifies when its compaction completed, dt/dt_c is at most
+    ``stability_margin`` times the integrator's single-contact stability limit for the
+    study's material (``study_theory_limits``), and, for it and every smaller time step of
+    the same integrator ("stays below"): every microscopic error <= tolerance and every
+    judged macroscopic error <= max(tolerance, seed spread). Cheapest: the smallest run time
+    estimated as steps x the integrator's time per step (its whole sweep's wall clock over
+    its steps; a single short run's wall clock is dominated by fixed costs and by the load of
+    the machine). The speed-up over ``accuracy.paper`` (Gear-5 at 1e-7 s) is given in
+    measured wall clock, in estimated run time and in steps.
     """
     acc = config["numerics_study"]["accuracy"]
     tol = float(acc["tolerance"])
+    margin = float(acc["stability_margin"])
     paper = acc["paper"]
+    theory = study_theory_limits(config)
     per = []
     for (integ, label), g in table.groupby(["integrator", "time_step_label"]):
         micro = g[g["scale"] == "micro"]
@@ -992,28 +1024,36 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
         micro_ok = bool((micro["error"] <= tol).all()) and len(micro) > 0
         bounds = np.maximum(tol, macro["seed_spread"].fillna(0.0).to_numpy(float))
         macro_ok = completed and bool(np.all(macro["error"].to_numpy(float) <= bounds))
+        ratio = float(macro["dt_over_dtc"].iloc[0]) if len(macro) else math.nan
         per.append(
             {
                 "integrator": integ,
                 "time_step_label": label,
                 "time_step": float(g["time_step"].iloc[0]),
-                "dt_over_dtc": float(macro["dt_over_dtc"].iloc[0]) if len(macro) else math.nan,
+                "dt_over_dtc": ratio,
                 "wall_clock_s": float(macro["wall_clock_s"].iloc[0]) if len(macro) else math.nan,
                 "steps": int(macro["compaction_steps"].iloc[0]) if len(macro) else 0,
                 "completed": completed,
-                "ok": micro_ok and macro_ok,
+                "accurate": micro_ok and macro_ok,
+                "within_margin": bool(ratio <= margin * theory[integ]["limit"]),
                 "micro_max_error": float(micro["error"].max()),
                 "macro_errors": {m: float(e) for m, e in zip(macro["metric"], macro["error"])},
             }
         )
     frame = pd.DataFrame(per)
-    frame["stays_ok"] = False
-    for integ, g in frame.groupby("integrator"):
-        g = g.sort_values("time_step")
+    frame["stays_accurate"] = False
+    for _, g in frame.groupby("integrator"):
         running = True
-        for idx, row in g.iterrows():  # from the smallest step up
-            running = running and bool(row["ok"])
-            frame.loc[idx, "stays_ok"] = running
+        for idx, row in g.sort_values("time_step").iterrows():  # from the smallest step up
+            running = running and bool(row["accurate"])
+            frame.loc[idx, "stays_accurate"] = running
+    step_cost = {
+        integ: float(g["wall_clock_s"].sum() / max(g["steps"].sum(), 1))
+        for integ, g in frame[frame["completed"]].groupby("integrator")
+    }
+    frame["estimated_s"] = [
+        row["steps"] * step_cost.get(row["integrator"], math.nan) for _, row in frame.iterrows()
+    ]
     paper_rows = frame[
         (frame["integrator"] == paper["integrator"])
         & np.isclose(frame["time_step"], float(paper["time_step"]), rtol=1e-9)
@@ -1021,24 +1061,38 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
     if paper_rows.empty:
         raise ValueError("numerics_study.accuracy.paper: that (integrator, time step) was not run")
     paper_row = paper_rows.iloc[0]
-    good = frame[frame["stays_ok"]].sort_values("wall_clock_s")
+    good = frame[frame["stays_accurate"] & frame["within_margin"]]
+    good = good.sort_values(["estimated_s", "wall_clock_s"])
     out = {
         "criterion": (
-            f"compaction completed; for this and every smaller time step of the integrator: "
-            f"every microscopic error <= {tol:g} and every macroscopic error "
-            f"({', '.join(JUDGED_MACRO)}) <= max({tol:g}, seed spread)"
+            f"compaction completed; dt/dt_c <= {margin:g} x the integrator's single-contact "
+            f"stability limit; for this and every smaller time step of the integrator: every "
+            f"microscopic error <= {tol:g} and every macroscopic error "
+            f"({', '.join(JUDGED_MACRO)}) <= max({tol:g}, seed spread); cheapest = smallest "
+            f"steps x time per step"
         ),
         "tolerance": tol,
+        "stability_margin": margin,
+        "theory_limits": {k: {"limit": _num(v["limit"]), "mode": v["mode"]}
+                          for k, v in theory.items()},
+        "time_per_step_s": step_cost,
         "paper": {
             "integrator": paper_row["integrator"],
             "integrator_scene": integrator_scene(paper_row["integrator"]),
             "time_step": float(paper_row["time_step"]),
+            "dt_over_dtc": float(paper_row["dt_over_dtc"]),
             "wall_clock_s": float(paper_row["wall_clock_s"]),
             "steps": int(paper_row["steps"]),
         },
         "seed_spread": {m: _num(bands[m]["seed_spread"]) for m in MACRO_METRICS},
         "chaos_floor": {m: _num(bands[m]["floor"]) for m in MACRO_METRICS},
         "reference": bands["reference"],
+        "candidates": [
+            _plain({k: row[k] for k in ("integrator", "time_step_label", "dt_over_dtc", "steps",
+                                        "estimated_s", "wall_clock_s", "accurate",
+                                        "stays_accurate", "within_margin")})
+            for _, row in frame.sort_values(["integrator", "time_step"]).iterrows()
+        ],
     }
     if good.empty:
         out["recommended"] = None
@@ -1056,6 +1110,7 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
         "micro_max_error": float(best["micro_max_error"]),
         "macro_errors": {k: _num(v) for k, v in best["macro_errors"].items()},
         "speed_up_wall_clock": float(paper_row["wall_clock_s"] / best["wall_clock_s"]),
+        "speed_up_estimated": float(paper_row["estimated_s"] / best["estimated_s"]),
         "speed_up_steps": float(paper_row["steps"] / best["steps"]),
     }
     return out
@@ -1159,6 +1214,7 @@ def stability_scene(
     box = dict(specimen["box"])
     width0 = float(config["specimen"]["box"]["right"]) - float(config["specimen"]["box"]["left"])
     u = float(config["scenarios"]["walls"]["displacement"]) * (box["right"] - box["left"]) / width0
+    u *= float(case.get("displacement_factor", 1.0))
     speed = float(case.get("speed", st["speed"]))
     scene = {
         "name": f"stability {case_name} {integrator} dt={fraction:g}dt_c",

@@ -246,19 +246,27 @@ def contact_counts(sim):
     return contacts, pairs, walls
 
 
-def time_steps(warm, steps, repeats):
-    """Seconds of ``advance(steps)`` from copies of the warm state; rebuilds per repeat."""
-    seconds = []
-    rebuilds = []
+def time_once(warm, steps):
+    """Seconds of one ``advance(steps)`` from a copy of the warm state, and its rebuilds."""
+    sim = copy.deepcopy(warm)
+    before = sim.rebuilds
+    t0 = time.perf_counter()
+    sim.advance(steps)
+    seconds = time.perf_counter() - t0
+    return seconds, sim.rebuilds - before
+
+
+def time_interleaved(runs, repeats):
+    """``runs``: {key: (warm simulation, steps)}. Repeat ``repeats`` times, one run of each
+    key per round, so that a burst of load from other processes hits all of them alike.
+    Returns {key: (seconds list, rebuilds list)}."""
+    out = {key: ([], []) for key in runs}
     for _ in range(repeats):
-        sim = copy.deepcopy(warm)
-        before = sim.rebuilds
-        t0 = time.perf_counter()
-        sim.advance(steps)
-        seconds.append(time.perf_counter() - t0)
-        rebuilds.append(sim.rebuilds - before)
-        del sim
-    return seconds, rebuilds
+        for key, (warm, steps) in runs.items():
+            seconds, rebuilds = time_once(warm, steps)
+            out[key][0].append(seconds)
+            out[key][1].append(rebuilds)
+    return out
 
 
 def sample_contacts(warm, steps, samples=CONTACT_SAMPLES):
@@ -285,7 +293,14 @@ def load_average():
 def benchmark(name, warm, steps, repeats, extra=None):
     """One record: best and median time per step, throughput and contacts."""
     load_before = load_average()
-    seconds, rebuilds = time_steps(warm, steps, repeats)
+    ((seconds, rebuilds),) = time_interleaved({name: (warm, steps)}, repeats).values()
+    return make_record(name, warm, steps, seconds, rebuilds, extra, load_before)
+
+
+def make_record(name, warm, steps, seconds, rebuilds, extra=None, load_before=None):
+    """The record of timed repeats ``seconds`` of ``steps`` steps from ``warm``; counts the
+    contacts in an untimed replay."""
+    repeats = len(seconds)
     (contacts, pairs, walls), samples = sample_contacts(warm, steps)
     best = min(seconds)
     median = statistics.median(seconds)
@@ -418,6 +433,7 @@ def run_benchmark(args, log):
                 log(f"compile time ({probe}): two fresh interpreters ...")
                 compiled[probe] = compile_seconds(probe, csv_path)
         reference_warm = {}
+        warm = {}
         for name in args.configs:
             integrator, mu, dense = CONFIGS[name]
             extra = dict(common)
@@ -454,7 +470,16 @@ def run_benchmark(args, log):
                 extra["compile_detail_cached"] = cached
                 if probe != name:
                     extra["compile_measured_on"] = probe
-            record = benchmark(name, sim, args.steps, args.repeats, extra)
+            warm[name] = (sim, extra)
+        if warm:
+            log(f"timing {', '.join(warm)}: {args.repeats} interleaved rounds ...")
+        load_before = load_average()
+        timed = time_interleaved(
+            {name: (sim, args.steps) for name, (sim, _) in warm.items()}, args.repeats
+        )
+        for name, (sim, extra) in warm.items():
+            seconds, rebuilds = timed[name]
+            record = make_record(name, sim, args.steps, seconds, rebuilds, extra, load_before)
             records.append(record)
             log(format_record(record))
         by_name = {rec["name"]: rec for rec in records}
@@ -483,6 +508,7 @@ def run_benchmark(args, log):
             f["cheaper_than_verlet"] = bool(f["us_per_step"] < by_name["verlet"]["us_per_step"])
 
         # scaling: tiled specimens, each against the reference timed over the same window
+        # (same steps after the same warm-up, in interleaved rounds)
         for n in args.sizes:
             steps = scaling_steps(n, args.steps, args.quick)
             warmup = min(args.warmup, steps)
@@ -496,18 +522,21 @@ def run_benchmark(args, log):
                 extra["compile_seconds_cold"] = compiled["verlet"][0]["seconds"]
                 extra["compile_seconds_cached"] = compiled["verlet"][1]["seconds"]
                 extra["compile_measured_on"] = "verlet"
-            record = benchmark(f"verlet-N{n}", sim, steps, args.repeats, extra)
+            if warmup not in reference_warm:
+                ref = start_simulation(make_scene("verlet", ref_store, box))
+                ref.advance(warmup)
+                reference_warm[warmup] = ref
+            load_before = load_average()
+            timed = time_interleaved(
+                {"base": (reference_warm[warmup], steps), "big": (sim, steps)}, args.repeats
+            )
+            record = make_record(f"verlet-N{n}", sim, steps, *timed["big"], extra, load_before)
             del sim
-            base = by_name.get("verlet")
-            if base is None or base["steps"] != steps or base["warmup_steps"] != warmup:
-                if warmup not in reference_warm:
-                    ref = start_simulation(make_scene("verlet", ref_store, box))
-                    ref.advance(warmup)
-                    reference_warm[warmup] = ref
-                base = benchmark("verlet", reference_warm[warmup], steps, max(args.repeats, 5))
+            base = make_record("verlet", reference_warm[warmup], steps, *timed["base"])
             record["baseline_steps"] = base["steps"]
             record["baseline_warmup_steps"] = warmup
             record["baseline_ns_per_particle_step"] = base["ns_per_particle_step"]
+            record["baseline_us_per_step_all"] = base["us_per_step_all"]
             record["baseline_contacts_per_particle"] = base["contacts_per_step"] / base["particles"]
             record["contacts_per_particle"] = record["contacts_per_step"] / record["particles"]
             record["cost_ratio_to_2658"] = (

@@ -10,6 +10,7 @@ import pandas as pd
 import seaborn as sns
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
+from matplotlib.ticker import NullFormatter
 
 from pipeline.figures.common import new_figure
 
@@ -45,7 +46,7 @@ CATEGORY_COLOURS = {
     "guard": "#ff7f00",
     "refused": "#bdbdbd",
     "blown_up": "#e41a1c",
-    "error": "#000000",
+    "error": "#984ea3",
 }
 GUARD_LETTERS = {"overlap": "O", "energy": "E", "non-finite": "N", "other": "?"}
 
@@ -68,14 +69,15 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
     order = [INTEGRATOR_LABELS.get(i, i) for i in INTEGRATOR_LABELS]
     order = [o for o in order if o in set(d["integrator"])]
     for ax, metric in zip(axes, metrics, strict=False):
-        m = d[d["metric"] == metric].sort_values("wall_clock_s")
+        m = d[d["metric"] == metric].sort_values("time_step", ascending=False)
         sns.lineplot(
             data=m, x="wall_clock_s", y="error", hue="integrator", hue_order=order,
-            style="integrator", style_order=order, markers=True, dashes=False, sort=True,
+            style="integrator", style_order=order, markers=True, dashes=False, sort=False,
             estimator=None, ax=ax, legend=ax is axes[0],
         )
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         if tol:
             ax.axhline(tol, color="k", ls="--", lw=0.8)
         spread = m["seed_spread"].dropna()
@@ -105,7 +107,8 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
         title += (
             f"\nrecommended (ring): {INTEGRATOR_LABELS.get(rec['integrator'])} at "
             f"{rec['time_step']:.3g} s = {rec['dt_over_dtc']:.3g} dt_c, "
-            f"{rec['speed_up_wall_clock']:.1f}x faster than the paper's (star)"
+            f"{rec['speed_up_steps']:.0f}x fewer steps and {rec['speed_up_wall_clock']:.1f}x "
+            f"less run time than the paper's Gear-5 at 1e-7 s (star)"
         )
     fig.suptitle(title, fontsize=10)
     return fig
@@ -133,8 +136,12 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
             if row["category"] in ("guard", "blown_up") and isinstance(row["guard"], str):
                 ax.text(j, i, GUARD_LETTERS.get(row["guard"], "?"), ha="center", va="center",
                         fontsize=7, color="k")
-        ax.imshow(grid, cmap=cmap, vmin=-0.5, vmax=len(cats) - 0.5, aspect="auto",
-                  interpolation="nearest")
+        ax.pcolormesh(
+            np.arange(len(fractions) + 1) - 0.5, np.arange(len(cases) + 1) - 0.5,
+            np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5, vmax=len(cats) - 0.5,
+            edgecolors="white", linewidth=0.8,
+        )
+        ax.set_ylim(len(cases) - 0.5, -0.5)
         if limits is not None:
             lim = limits[limits["integrator"] == integ]
             for _, row in lim.iterrows():
@@ -145,7 +152,8 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
                         x = float(np.interp(np.log(v), logf, np.arange(len(fractions)),
                                             left=-0.5, right=len(fractions) - 0.5))
                         ax.plot([x, x], [i - 0.45, i + 0.45], color=colour, lw=2)
-        ax.set_xticks(range(len(fractions)), [f"{f:g}" for f in fractions], fontsize=7)
+        ax.set_xticks(range(len(fractions)), [f"{f:g}" for f in fractions], fontsize=7,
+                      rotation=90)
         ax.set_yticks(range(len(cases)), cases, fontsize=8)
         ax.set_xlabel("dt / dt_c")
         ax.set_title(INTEGRATOR_LABELS.get(integ, integ), fontsize=9)

@@ -87,11 +87,10 @@ def test_membrane_stage_of_the_quick_config_ends_in_equilibrium(stores, scenario
     bottom and top walls carry p L (2 %) and each chain's pressure balances the grains' contact
     forces on it (2 %).
 
-    Known to fail (reported): the quick config's hold (max_time 0.05 s after the ramp) ends
-    the stage on max_time, before the walls' servo (time 1e-3 s) has caught up: F_bottom =
-    74.3 N against p L = 77.4 N (4.0 %) for scenario 2, F_top 65.7 N against 70.0 N (6.1 %)
-    for scenario 3. The membranes balance (0.1-0.4 %), and with a hold that lets the stage
-    reach rest the walls do too (next test).
+    Fails at the time of writing (reported): the stage ends on its max_time (0.05 s after
+    the ramp), with the walls 2.5-6 % off p L. Two causes: the hold is short against the
+    wall servo's time (1e-3 s), and the walls drift (next test). The membranes balance within
+    0.5 %.
     """
     ((key, path),) = [(k, p) for k, p in stores.items() if k[0] == scenario]
     results = _balance(path)
@@ -105,11 +104,22 @@ def test_membrane_stage_of_the_quick_config_ends_in_equilibrium(stores, scenario
 
 
 def test_membrane_stage_at_rest_is_in_equilibrium(quick, tmp_path):
-    """Scenario 2 of the quick config with the hold's max_time raised to 0.5 s: the stage ends
+    """Scenario 2 of the quick config with the hold's max_time raised to 0.25 s: the stage ends
     at rest (its kinetic-energy stop, which also waits for the wall servos to carry their
-    target within 1 %), and then both walls carry p L and both chains balance within 2 %."""
+    target within 1 %), and then both walls carry p L and both chains balance within 2 %.
+
+    Fails at the time of writing (reported as a solver bug): the chain ends are held on the
+    walls by vertical reactions (``membranes.end_reaction``, -20 N at the bottom, +23.5 N at
+    the top here: the chains are in tension) that the walls never feel, since
+    ``walls.force`` (what the servo controls and the series records) holds the contact forces
+    only. Their sum (3.5 N) is an external force on the specimen that no wall pays for; the
+    servos answer with a lasting error (bottom -2.4 %, top +2.4 %) and specimen and walls
+    drift upward together at about 1.6e-4 m/s, so the stage never comes to rest and stops on
+    max_time. With the end reactions added to the wall forces the same run comes to rest at
+    0.156 s with both walls within 1 %.
+    """
     config = copy.deepcopy(quick)
-    config["scenarios"]["membrane"]["hold"]["max_time"] = 0.5
+    config["scenarios"]["membrane"]["hold"]["max_time"] = 0.25
     (case,) = targets.compaction_cases(config, "membrane")
     path = _run(config, case, path=str(tmp_path / "membrane.zarr"))
     (stage,) = read_attrs(path)["stages"]
@@ -258,3 +268,23 @@ def test_run_checks_and_report(stores):
     assert {"containment", "speed_effect", "membrane_balance_left"} <= set(table["name"])
     text = checks.format_checks(table)
     assert text.splitlines()[0].startswith(f"physical checks: {len(table)} run")
+
+
+def test_run_checks_survives_stores_it_cannot_check(quick, tmp_path):
+    """The stand-in solver's synthetic stores (tests/pipeline/synthetic.py) lack arrays the
+    checks read: the report gets failed ``error`` rows for them instead of raising."""
+    import synthetic
+
+    config = copy.deepcopy(quick)
+    config["results_dir"] = str(tmp_path)
+    paths = []
+    for case in targets.compaction_cases(config):
+        scene = scenarios.compaction_scene(config, case.scenario, case.speed, 0, "s.zarr")
+        path = targets.compaction_path(config, case.scenario, case.case, 0)
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        synthetic.fake_run_scene(scene, path)
+        paths.append(path)
+    table = checks.run_checks(paths, [])
+    assert len(table) > 0
+    assert set(table["store"]) >= set(paths) - {""}
+    assert isinstance(checks.format_checks(table), str)

@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 import zarr
 
 from solver import run_scene
@@ -120,7 +121,7 @@ def killed_and_resumed(dem, tmp_path_factory):
     assert summary["steps"] > 4000
 
     path = tmp_path / "scene.yaml"
-    path.write_text(json.dumps(scene))  # JSON is YAML
+    path.write_text(yaml.safe_dump(scene))
     out = tmp_path / "out.zarr"
     partial = str(out) + ".partial"
     proc = subprocess.Popen(
@@ -151,7 +152,10 @@ def killed_and_resumed(dem, tmp_path_factory):
     lengths = {len(v) for v in series.values()}
     assert len(lengths) == 1 and lengths.pop() >= 10
     assert np.all(np.diff(series["step"]) > 0)
-    checkpoint_step = root["checkpoint"].attrs["step"]
+    # the pointer names the last complete slot (its "step" may lag: zarr's attrs.update
+    # writes one key at a time); the slot's own attributes hold the state's step
+    slot = root["checkpoint"].attrs["slot"]
+    checkpoint_step = root["checkpoint"][slot].attrs["step"]
     assert 0 < checkpoint_step < summary["steps"]
     assert series["step"][-1] >= checkpoint_step
 

@@ -191,7 +191,9 @@ def normal_impact(dem, *, wall, radius, integrator, clip, speed=0.1, steps_per_c
 
 
 CASES = [
-    pytest.param(wall, radius, integrator, id=f"{'wall' if wall else 'pair'}-r{radius}-{integrator}")
+    pytest.param(
+        wall, radius, integrator, id=f"{'wall' if wall else 'pair'}-r{radius}-{integrator}"
+    )
     for wall in (False, True)
     for radius in (0.5e-3, 3.5e-3)
     for integrator in ("verlet", "gear5")
@@ -200,7 +202,9 @@ CASES = [
 
 @pytest.mark.parametrize("wall, radius, integrator", CASES)
 def test_unclipped_impact_matches_the_linear_spring_dashpot(dem, wall, radius, integrator):
-    """Measured (dt = t_c/2000): duration within 0.05 % (one step), e within 2e-4."""
+    """dt = t_c / 2000, the surfaces meet 0.37 of a step into a step: the count of loaded
+    steps gives t_c to the step (measured: exact), e is within 3e-7 (Verlet) and 4e-9
+    (Gear-5) of exp(-eta t_c); asserted to 0.5 % and 0.1 %."""
     t, e, t_c, e_exact, dt = normal_impact(
         dem, wall=wall, radius=radius, integrator=integrator, clip=False
     )
@@ -214,7 +218,8 @@ def test_unclipped_impact_matches_the_linear_spring_dashpot(dem, wall, radius, i
 def test_clipped_impact_ends_early_and_rebounds_faster(dem, wall, radius, integrator):
     """With F_n >= 0 the contact ends when F_n = 0: 0.4 % (r = 0.5 mm) to 4 % (3.5 mm on a
     wall) before t_c, and e is larger by 1e-4 to 8e-3. The simulation matches the closed form
-    of the clipped contact to one step in duration and 2e-4 in e."""
+    of the clipped contact to one step in duration (measured 1.5e-4 relative) and 3e-5 in e;
+    asserted to 0.5 % and 0.1 %."""
     t, e, t_f, e_f, dt = normal_impact(
         dem, wall=wall, radius=radius, integrator=integrator, clip=True
     )
@@ -319,7 +324,7 @@ def test_sticking_impact_reverses_the_contact_point_velocity(dem, integrator):
     """k_t = k_n / 3 makes omega_t = omega_n: the spring ratio k_t|delta| / (mu F_n) is then
     u0 / (3 mu v_n) at every instant, so for u0 < 3 mu v_n the contact sticks throughout and
     ends with u = -u0 exactly: J_t = -(2/3) m u0, so vx changes by 2 u0 / 3 and the spin by
-    4 u0 / (3 r). Measured relative error 1e-10 (Verlet), 1e-14 (Gear-5)."""
+    4 u0 / (3 r). Measured relative error 3e-11 (Verlet), 1e-14 (Gear-5)."""
     vx0 = 0.075  # u0 = -vx0, ratio 0.5 of the stick limit
     u0 = -vx0
     vx1, vy1, omega1 = oblique_impact(dem, vx0, kt=KN / 3, mu=MU, integrator=integrator)
@@ -356,9 +361,7 @@ def test_stick_slip_impact_matches_the_reference(dem, integrator, phase, ratio):
     u0 = -vx0
     u1 = reference_tangential(u0, V_N, m, 1e6, MU)
     impulse = (m / 3) * (u1 - u0)
-    vx1, vy1, omega1 = oblique_impact(
-        dem, vx0, kt=1e6, mu=MU, integrator=integrator, phase=phase
-    )
+    vx1, vy1, omega1 = oblique_impact(dem, vx0, kt=1e6, mu=MU, integrator=integrator, phase=phase)
     assert vx1 - vx0 == pytest.approx(-impulse / m, rel=2e-5)
     assert omega1 == pytest.approx(-2 * impulse / (m * RADIUS), rel=2e-5)
     angle = math.atan2(vx0 - impulse / m, V_N)
@@ -376,9 +379,7 @@ def test_gross_sliding_impulse_is_mu_times_the_normal_impulse(dem, integrator, i
     vx0 = V_N * math.tan(math.radians(incidence_deg))
     e = linear_impact(m, clip=True)[1]
     assert vx0 / (3 * MU * (1 + e) * V_N) >= 1.0
-    vx1, vy1, omega1 = oblique_impact(
-        dem, vx0, kt=1e6, mu=MU, integrator=integrator, damping=GAMMA
-    )
+    vx1, vy1, omega1 = oblique_impact(dem, vx0, kt=1e6, mu=MU, integrator=integrator, damping=GAMMA)
     normal_change = vy1 + V_N
     assert normal_change == pytest.approx((1 + e) * V_N, rel=1e-3)
     assert vx0 - vx1 == pytest.approx(MU * normal_change, rel=1e-9)

@@ -224,3 +224,24 @@ def test_gear5_step_is_the_textbook_predictor_corrector(damped, alpha0):
     error = damped.error("gear5", steps, alpha0)
     y_exact = damped.derivative(0, damped.duration)
     assert abs(y_model - y_exact) / Y0 == pytest.approx(error, rel=1e-6)
+
+
+def spectral_radius(omega_dt, alpha0, zeta_dt=0.0):
+    return np.max(np.abs(np.linalg.eigvals(gear_map(omega_dt, 1.0, zeta_dt, alpha0))))
+
+
+def test_gear5_undamped_stability_limit():
+    """STUDY section 7: the undamped limit is about omega dt = 0.31 (alpha0 = 3/16; the linear
+    map equals the solver's step, test above). Below it the scheme damps slightly; above it
+    an oscillation grows (by 1.31 a step at omega dt = 1, which the energy-guard test uses).
+    With alpha0 = 3/20 the undamped scheme is weakly unstable at any step: growth
+    1 + 7e-10 a step at omega dt = 0.1, 1 + 1.8e-7 at 0.2 (harmless with damping)."""
+    assert spectral_radius(0.31, 3 / 16) < 1.0 < spectral_radius(0.32, 3 / 16)
+    assert spectral_radius(1.0, 3 / 16) == pytest.approx(1.311, abs=1e-3)
+    for omega_dt in (0.05, 0.1, 0.2, 0.3):
+        assert spectral_radius(omega_dt, 3 / 16) <= 1.0
+        assert spectral_radius(omega_dt, 3 / 20) > 1.0
+    assert spectral_radius(0.2, 3 / 20) - 1.0 == pytest.approx(1.8e-7, rel=0.05)
+    # the paper's damping (gamma = 500 1/s, zeta / omega0 ~ 0.013 for r = 0.5 mm on a
+    # wall) makes 3/20 stable at the paper's omega dt ~ 0.004
+    assert spectral_radius(0.004, 3 / 20, zeta_dt=0.013 * 0.004) < 1.0
