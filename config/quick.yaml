@@ -33,7 +33,7 @@ membrane:
   density: 2600.0
 
 servo:
-  time: 1.0e-3
+  time: 2.0e-4
   max_speed: 0.05
 
 numerics:
@@ -56,18 +56,18 @@ scenarios:
   membrane:
     pressure: 5000.0
     ramp_time: 0.05
-    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.05}
+    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.15}
   combined:
     speed: 0.05
     displacement: 0.6e-3
     pressure: 5000.0
     ramp_time: 0.05
-    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.05}
+    hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.01, max_time: 0.15}
 
 biaxial:
   walls_speeds: [0.05]
   pressure: 5000.0
-  servo: {time: 2.0e-5, max_speed: 0.2}
+  servo: {time: 1.0e-5, max_speed: 0.2}
   isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.02, max_time: 0.05}
   inertial_number: 3.0e-3
   max_axial_strain: 0.05

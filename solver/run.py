@@ -15,7 +15,7 @@ import numpy as np
 
 from . import __version__
 from .kernels import diagnostics
-from .kernels.neighbours import build_neighbour_list, build_wall_candidates
+from .kernels.neighbours import build_neighbour_list, build_wall_candidates, carry_pair_values
 from .kernels.state import (
     DONE,
     FIXED,
@@ -130,22 +130,25 @@ class Simulation:
         box = sc["box"]
         origin = np.array([box["left"], box["right"], box["bottom"], box["top"]], float)
         self.walls = Walls(
-            origin.copy(),
-            origin.copy(),
-            np.zeros(4),
-            np.zeros(4, np.int64),
-            np.ones(4, np.int64),
-            np.zeros(4),
-            np.full(4, 10.0),
-            np.full(4, 1e-3),
-            np.full(4, 0.05),
-            np.zeros(4),
-            np.zeros(4),
-            np.zeros(4, np.int64),
-            np.zeros(4),
-            np.zeros((self.n, 4)),
-            np.zeros((self.n, 4)),
-            np.zeros((self.n, 4)),
+            position=origin.copy(),
+            origin=origin.copy(),
+            inward_velocity=np.zeros(4),
+            mode=np.zeros(4, np.int64),
+            active=np.ones(4, np.int64),
+            speed=np.zeros(4),
+            max_displacement=np.full(4, 10.0),
+            servo_time=np.full(4, 2e-4),
+            servo_max_speed=np.full(4, 0.05),
+            servo_integral_time=np.zeros(4),
+            servo_integral=np.zeros(4),
+            force=np.zeros(4),
+            membrane_force=np.zeros(4),
+            tangential_force=np.zeros(4),
+            contacts=np.zeros(4, np.int64),
+            target_force=np.zeros(4),
+            spring=np.zeros((self.n, 4)),
+            normal_force_pair=np.zeros((self.n, 4)),
+            tangential_force_pair=np.zeros((self.n, 4)),
         )
         self.chains = list(data.get("membrane_chains") or [])
         self.rest_length = data.get("rest_length")
@@ -272,12 +275,24 @@ class Simulation:
         candidates = build_wall_candidates(
             p.position[:, :2], p.radius, self.walls.position, self.walls.active, self.skin
         )
+        # the last forces travel with their pairs: the tangential one enters the next step's
+        # dissipation, the normal one the records
+        if self.neighbours is not None:
+            forces = carry_pair_values(
+                old[0],
+                old[1],
+                np.stack([self.neighbours.normal_force, self.neighbours.tangential_force], axis=1),
+                start,
+                neighbour,
+            )
+        else:
+            forces = np.zeros((neighbour.shape[0], 2))
         self.neighbours = Neighbours(
             start,
             neighbour,
             spring,
-            np.zeros(spring.shape[0]),
-            np.zeros(spring.shape[0]),
+            np.ascontiguousarray(forces[:, 0]),
+            np.ascontiguousarray(forces[:, 1]),
             candidates,
             self.walls.position.copy(),
         )
@@ -336,6 +351,11 @@ class Simulation:
             self.walls.max_displacement[k] = wall["max_displacement"]
             self.walls.servo_time[k] = wall["servo_time"]
             self.walls.servo_max_speed[k] = wall["servo_max_speed"]
+            self.walls.servo_integral_time[k] = wall.get(
+                "servo_integral_time", 100.0 * wall["servo_time"]
+            )
+            if fresh:
+                self.walls.servo_integral[k] = 0.0
         if stage["membranes"] and not self.chains and fresh:
             self._insert_membranes()
 
@@ -504,6 +524,9 @@ class Simulation:
             record[f"wall_{side}_position"] = float(w.position[k]) if active else math.nan
             record[f"wall_{side}_displacement"] = self.displacement(side) if active else math.nan
             record[f"wall_{side}_force"] = float(w.force[k]) if active else math.nan
+            record[f"wall_{side}_membrane_force"] = (
+                float(w.membrane_force[k]) if active else math.nan
+            )
             record[f"wall_{side}_target"] = (
                 float(w.target_force[k]) if active and w.mode[k] == FORCE else math.nan
             )
@@ -626,6 +649,7 @@ class Simulation:
             "series_length": self.store.series_length if self.store else 0,
             "snapshot_count": self.store.snapshot_count() if self.store else 0,
             "wall_seconds": float(self.wall_seconds),
+            "rebuilds": int(getattr(self, "rebuilds", 0)),
         }
         return arrays, attrs
 
@@ -650,6 +674,7 @@ class Simulation:
         self.chains = [tuple(c) for c in attrs["chains"]]
         self.rest_length = self.membranes.rest_length
         self.wall_seconds = attrs["wall_seconds"]
+        self.rebuilds = attrs.get("rebuilds", 0)
         self._begin_stage(attrs["stage_index"], fresh=False)
 
     # -- the loop -----------------------------------------------------------------------

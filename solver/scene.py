@@ -9,6 +9,7 @@ import copy
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import jsonschema
@@ -52,10 +53,30 @@ def validate_scene(scene):
         raise SceneError("invalid scene:\n  " + "\n  ".join(_describe(e) for e in errors))
 
 
+class _SceneLoader(yaml.SafeLoader):
+    """YAML 1.1 reads 1e-7 (no decimal point) as a string; scenes mean a number."""
+
+
+_SceneLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+][0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
 def read_scene_file(path):
     """Read a scene from a YAML or JSON file; relative store paths stay relative to the cwd."""
     with open(path) as fh:
-        return yaml.safe_load(fh)
+        if os.fspath(path).endswith(".json"):
+            return json.load(fh)
+        return yaml.load(fh, Loader=_SceneLoader)
 
 
 DEFAULTS = {
@@ -194,8 +215,9 @@ def load_particles(scene):
             data[key] = np.zeros(n)
     if data["kind"] is None:
         data["kind"] = np.zeros(n, dtype=np.int64)
-    if not np.all(np.isfinite(data["x"])) or not np.all(np.isfinite(data["y"])):
-        raise SceneError("scene field 'particles': positions must be finite")
+    for key in ("x", "y", "vx", "vy", "omega"):
+        if not np.all(np.isfinite(data[key])):
+            raise SceneError(f"scene field 'particles.{key}': values must be finite")
     return data
 
 

@@ -124,7 +124,7 @@ class RunStore:
         current = pointer.attrs.get("slot")
         slot = "b" if current == "a" else "a"
         self.write_group(f"checkpoint/{slot}", arrays, attrs)
-        pointer.attrs.update({"slot": slot, "step": attrs["step"]})
+        pointer.update_attributes({"slot": slot, "step": attrs["step"]})  # one write
 
     def read_checkpoint(self):
         """(arrays, attrs) of the last complete checkpoint, or None."""

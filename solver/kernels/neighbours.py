@@ -123,20 +123,36 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
             neighbour,
             start[i],
         )
-    spring = np.zeros(start[n], dtype=np.float64)
-    if old_start.shape[0] == n + 1:
-        old_start = old_start.astype(np.int64)
-        old_neighbour = old_neighbour.astype(np.int64)
-        for i in range(n):
-            a = old_start[i]
-            a_end = old_start[i + 1]
-            for b in range(start[i], start[i + 1]):
-                j = neighbour[b]
-                while a < a_end and old_neighbour[a] < j:
-                    a += 1
-                if a < a_end and old_neighbour[a] == j:
-                    spring[b] = old_spring[a]
-    return start.astype(np.uint64), neighbour.astype(np.uint64), spring
+    start = start.astype(np.uint64)
+    neighbour = neighbour.astype(np.uint64)
+    spring = carry_pair_values(
+        old_start, old_neighbour, old_spring.reshape(-1, 1), start, neighbour
+    )
+    return start, neighbour, spring[:, 0]
+
+
+@njit(cache=True, error_model="numpy")
+def carry_pair_values(old_start, old_neighbour, old_values, start, neighbour):
+    """Per-pair values [p, k] of an old list moved onto a new one; new pairs get zeros.
+
+    Both lists are CSR with ascending rows (``start`` [n+1], ``neighbour``); an old list
+    with another particle count (``old_start`` not of length n+1) carries nothing.
+    """
+    n = start.shape[0] - 1
+    values = np.zeros((neighbour.shape[0], old_values.shape[1]), dtype=np.float64)
+    if old_start.shape[0] != n + 1:
+        return values
+    for i in range(n):
+        a = np.int64(old_start[i])
+        a_end = np.int64(old_start[i + 1])
+        for b in range(np.int64(start[i]), np.int64(start[i + 1])):
+            j = np.int64(neighbour[b])
+            while a < a_end and np.int64(old_neighbour[a]) < j:
+                a += 1
+            if a < a_end and np.int64(old_neighbour[a]) == j:
+                for k in range(old_values.shape[1]):
+                    values[b, k] = old_values[a, k]
+    return values
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -51,7 +51,10 @@ Walls = namedtuple(
         "max_displacement",  # [4] inward displacement at which a velocity wall stops, m
         "servo_time",  # [4] relaxation time of the force servo, s
         "servo_max_speed",  # [4] bound on the servo speed, m/s
-        "force",  # [4] normal force the specimen exerts on the wall, N
+        "servo_integral_time",  # [4] integral time of the servo, s (0: proportional only)
+        "servo_integral",  # [4] time integral of the force error, N s
+        "force",  # [4] normal force the specimen (grains and chain ends) exerts on the wall, N
+        "membrane_force",  # [4] the part of ``force`` carried by membrane chain ends, N
         "tangential_force",  # [4] tangential force of the wall on the specimen, N
         "contacts",  # [4] int64, particles touching the wall
         "target_force",  # [4] servo target p(t) L(t), N

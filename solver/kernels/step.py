@@ -12,7 +12,7 @@ from numba import njit
 from .forces import pair_forces, wall_forces
 from .integrators import gear_correct, gear_predict, verlet_correct, verlet_predict
 from .membrane import bond_forces, chain_end_reactions, constrain_chain_ends, pressure_forces
-from .state import DONE, NONFINITE, OVERLAP, REBUILD, VERLET
+from .state import BOTTOM, DONE, NONFINITE, OVERLAP, REBUILD, TOP, VERLET
 from .walls import move_walls, table_value, wall_work_end
 
 # accumulator slots
@@ -81,11 +81,15 @@ def evaluate_forces(
             particles, membranes, pressure, material.thickness, step_velocity, dt
         )
         chain_end_reactions(particles, membranes)
+        # the walls carry the chain ends: their reactions are part of the wall force the
+        # servo controls (the work of them is in the walls' trapezoidal work)
+        walls.membrane_force[BOTTOM] = 0.0
+        walls.membrane_force[TOP] = 0.0
         for c in range(membranes.chain_first.shape[0]):
-            first = membranes.chain_first[c]
-            last = membranes.chain_last[c]
-            work += dt * membranes.end_reaction[c, 0] * step_velocity[first, 1]
-            work += dt * membranes.end_reaction[c, 1] * step_velocity[last, 1]
+            walls.membrane_force[BOTTOM] += membranes.end_reaction[c, 0]
+            walls.membrane_force[TOP] -= membranes.end_reaction[c, 1]
+        walls.force[BOTTOM] += walls.membrane_force[BOTTOM]
+        walls.force[TOP] += walls.membrane_force[TOP]
     work += wall_work_end(walls, dt)
     return work, lost, worst, culprit
 

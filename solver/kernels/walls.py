@@ -2,8 +2,12 @@
 
 Wall k is the line x = position[k] (left, right) or y = position[k] (bottom, top) with an
 inward normal. The force servo (as in PFC) sets the inward speed
-v = (F_target - F) / (k_n max(n_contacts, 1) tau), bounded by a maximum speed; the gain is a
-relaxation time tau [s], not a per-step fraction, so a run does not change with the time step.
+v = (e + E / tau_i) / (k_n max(n_contacts, 1) tau), e = F_target - F, E = integral of e dt,
+bounded by a maximum speed. The gain is a relaxation time tau [s], not a per-step fraction,
+so a run does not change with the time step. The integral term (integral time tau_i; 0 turns
+it off) removes the lag a purely proportional servo keeps while the specimen moves the wall
+at a steady speed (a side wall during shear lags by k_n n_c tau v otherwise); it is not
+integrated while the speed bound holds the wall (no wind-up).
 """
 
 from numba import njit
@@ -74,8 +78,15 @@ def move_walls(walls, particles, membranes, pressure, normal_stiffness, membrane
             target = pressure * length
             walls.target_force[w] = target
             contacts = max(walls.contacts[w], 1)
-            speed = (target - walls.force[w]) / (normal_stiffness * contacts * walls.servo_time[w])
+            error = target - walls.force[w]
+            drive = error
+            integral_time = walls.servo_integral_time[w]
+            if integral_time > 0.0:
+                drive += walls.servo_integral[w] / integral_time
+            speed = drive / (normal_stiffness * contacts * walls.servo_time[w])
             limit = walls.servo_max_speed[w]
+            if abs(speed) < limit:
+                walls.servo_integral[w] += error * time_step
             speed = min(max(speed, -limit), limit)
         elif mode == FIXED:
             speed = 0.0

@@ -226,8 +226,9 @@ def test_gear5_step_is_the_textbook_predictor_corrector(damped, alpha0):
     assert abs(y_model - y_exact) / Y0 == pytest.approx(error, rel=1e-6)
 
 
-def spectral_radius(omega_dt, alpha0, zeta_dt=0.0):
-    return np.max(np.abs(np.linalg.eigvals(gear_map(omega_dt, 1.0, zeta_dt, alpha0))))
+def spectral_radius(omega_dt, alpha0, damping_ratio=0.0):
+    """Largest |eigenvalue| of the Gear-5 map; damping_ratio = zeta / omega0."""
+    return np.max(np.abs(np.linalg.eigvals(gear_map(omega_dt, 1.0, damping_ratio, alpha0))))
 
 
 def test_gear5_undamped_stability_limit():
@@ -242,6 +243,6 @@ def test_gear5_undamped_stability_limit():
         assert spectral_radius(omega_dt, 3 / 16) <= 1.0
         assert spectral_radius(omega_dt, 3 / 20) > 1.0
     assert spectral_radius(0.2, 3 / 20) - 1.0 == pytest.approx(1.8e-7, rel=0.05)
-    # the paper's damping (gamma = 500 1/s, zeta / omega0 ~ 0.013 for r = 0.5 mm on a
-    # wall) makes 3/20 stable at the paper's omega dt ~ 0.004
-    assert spectral_radius(0.004, 3 / 20, zeta_dt=0.013 * 0.004) < 1.0
+    # the paper's damping (gamma = 500 1/s: zeta / omega0 = 0.009 for r = 0.5 mm on a
+    # wall) makes 3/20 stable at the paper's omega dt = 0.0027 (dt = 1e-7 s)
+    assert spectral_radius(0.0027, 3 / 20, damping_ratio=0.009) < 1.0
