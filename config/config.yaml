@@ -34,7 +34,7 @@ membrane:                     # flexible membrane chains (STUDY section 3)
   density: 2600.0             # kg/m^3
 
 servo:                        # force-controlled walls (docs/scene.md)
-  time: 2.0e-4                # s, servo relaxation time (integral time 100x: no lag)
+  time: 2.0e-4                # s, servo relaxation time (integral time 20x: no lag)
   max_speed: 0.05             # m/s
 
 numerics:

@@ -69,7 +69,7 @@ biaxial:
   pressure: 5000.0
   servo: {time: 1.0e-5, max_speed: 0.2}
   isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.02, max_time: 0.05}
-  inertial_number: 3.0e-3
+  inertial_number: 1.0e-3
   max_axial_strain: 0.05
   record_every_steps: 20
   analysis:

@@ -191,8 +191,13 @@ def aggregate(
     residual_fraction: float = 0.2,
     dilatancy_window: float = 0.01,
 ) -> dict[str, pd.DataFrame]:
-    """All six tables (keyed by file stem) from the run stores, read with dask threads."""
+    """Every table (keyed by file stem) from the run stores, read with dask threads: runs,
+    summaries and series of compaction and biaxial tests, and the physical checks
+    (``pipeline.checks``: equilibrium, containment, lateral stress, friction angle range,
+    inertial number, the speed order of the early reaction force)."""
     import dask
+
+    from pipeline.checks import run_checks
 
     comp = [
         dask.delayed(compaction_record)(parse_run_path(p), snapshot_displacement)
@@ -212,6 +217,7 @@ def aggregate(
         "biaxial_runs": biax_rows,
         "biaxial_summary": summarise(biax_rows),
         "biaxial_series": biax_series,
+        "physical_checks": run_checks(compaction_stores, biaxial_stores, threads),
     }
 
 

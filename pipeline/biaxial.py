@@ -181,8 +181,29 @@ def analyse_store(
     path: str, residual_fraction: float = 0.2, dilatancy_window: float = 0.01
 ) -> tuple[pd.DataFrame, dict]:
     """(per-record curve, per-specimen summary) of one biaxial run store."""
-    from pipeline.stores import read_attrs, read_series
+    from pipeline.checks import inertial_number, inertial_number_check
+    from pipeline.scenarios import mass_median_diameter
+    from pipeline.stores import read_attrs, read_group, read_series
 
     attrs = read_attrs(path)
-    curve = stress_strain(stage_rows(read_series(path), attrs["stages"]))
-    return curve, specimen_summary(curve, residual_fraction, dilatancy_window)
+    shear = stage_rows(read_series(path), attrs["stages"])
+    curve = stress_strain(shear)
+    summary = specimen_summary(curve, residual_fraction, dilatancy_window)
+    # the inertial number of the shear as run (STUDY section 4: quasi-static needs I <= 1e-3);
+    # a warning when it is exceeded
+    final = read_group(path, "final")
+    kind = np.asarray(final.get("kind", np.zeros(len(final["radius"]))))
+    d50 = mass_median_diameter(np.asarray(final["radius"])[kind == 0])
+    material = attrs.get("scene", {}).get("material", {})
+    pressure = float(np.nanmedian(shear["pressure"])) if "pressure" in shear else float("nan")
+    value = inertial_number(
+        curve,
+        d50,
+        float(material.get("density", 2600.0)),
+        float(material.get("thickness", 1.0)),
+        pressure,
+    )
+    inertial_number_check(value, store=str(path))
+    summary["inertial_number"] = value
+    summary["d50"] = d50
+    return curve, summary

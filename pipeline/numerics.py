@@ -443,7 +443,9 @@ def _crossings(times, overlap):
     if pos.size == 0 or pos[0] == 0 or pos[-1] + 1 >= overlap.size:
         return math.nan, math.nan
     a, b = pos[0], pos[-1]
-    t0 = times[a - 1] + (times[a] - times[a - 1]) * (-overlap[a - 1]) / (overlap[a] - overlap[a - 1])
+    t0 = times[a - 1] + (times[a] - times[a - 1]) * (-overlap[a - 1]) / (
+        overlap[a] - overlap[a - 1]
+    )
     t1 = times[b] + (times[b + 1] - times[b]) * overlap[b] / (overlap[b] - overlap[b + 1])
     return t0, t1
 
@@ -724,8 +726,12 @@ def warm_up() -> None:
 
     scene = {
         "particles": {"x": [0.0, 1.1e-3], "y": [0.0, 0.0], "radius": [5e-4, 5e-4]},
-        "material": {"density": 2600.0, "normal_stiffness": 1.5e6, "tangential_stiffness": 1e6,
-                     "friction": {"particle_particle": 0.5}},
+        "material": {
+            "density": 2600.0,
+            "normal_stiffness": 1.5e6,
+            "tangential_stiffness": 1e6,
+            "friction": {"particle_particle": 0.5},
+        },
         "box": {"left": -0.01, "right": 0.01, "bottom": -0.01, "top": 0.01},
         "integrator": {"name": "verlet"},
         "time_step": 1e-6,
@@ -967,15 +973,34 @@ def work_precision_table(micro: pd.DataFrame, macro: pd.DataFrame) -> pd.DataFra
     macro = macro.rename(columns={"steps": "compaction_steps"})
     table = pd.concat([micro, macro], ignore_index=True, sort=False)
     cols = [
-        "scale", "test", "metric", "integrator", "time_step_label", "time_step", "dt_over_dtc",
-        "value", "reference", "error", "floor", "seed_spread", "wall_clock_s",
-        "compaction_steps", "micro_steps", "status", "stop_reason",
+        "scale",
+        "test",
+        "metric",
+        "integrator",
+        "time_step_label",
+        "time_step",
+        "dt_over_dtc",
+        "value",
+        "reference",
+        "error",
+        "floor",
+        "seed_spread",
+        "wall_clock_s",
+        "compaction_steps",
+        "micro_steps",
+        "status",
+        "stop_reason",
     ]
     for c in cols:
         if c not in table:
             table[c] = np.nan
-    return table[cols].sort_values(["scale", "metric", "integrator", "time_step"],
-                                   ascending=[False, True, True, False]).reset_index(drop=True)
+    return (
+        table[cols]
+        .sort_values(
+            ["scale", "metric", "integrator", "time_step"], ascending=[False, True, True, False]
+        )
+        .reset_index(drop=True)
+    )
 
 
 def study_theory_limits(config: dict) -> dict:
@@ -1073,8 +1098,9 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
         ),
         "tolerance": tol,
         "stability_margin": margin,
-        "theory_limits": {k: {"limit": _num(v["limit"]), "mode": v["mode"]}
-                          for k, v in theory.items()},
+        "theory_limits": {
+            k: {"limit": _num(v["limit"]), "mode": v["mode"]} for k, v in theory.items()
+        },
         "time_per_step_s": step_cost,
         "paper": {
             "integrator": paper_row["integrator"],
@@ -1088,9 +1114,22 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
         "chaos_floor": {m: _num(bands[m]["floor"]) for m in MACRO_METRICS},
         "reference": bands["reference"],
         "candidates": [
-            _plain({k: row[k] for k in ("integrator", "time_step_label", "dt_over_dtc", "steps",
-                                        "estimated_s", "wall_clock_s", "accurate",
-                                        "stays_accurate", "within_margin")})
+            _plain(
+                {
+                    k: row[k]
+                    for k in (
+                        "integrator",
+                        "time_step_label",
+                        "dt_over_dtc",
+                        "steps",
+                        "estimated_s",
+                        "wall_clock_s",
+                        "accurate",
+                        "stays_accurate",
+                        "within_margin",
+                    )
+                }
+            )
             for _, row in frame.sort_values(["integrator", "time_step"]).iterrows()
         ],
     }
@@ -1168,7 +1207,10 @@ def stability_specimen(config: dict, case: dict, seed: int) -> dict:
         "top": scale * height0,
     }
     sp = generate_specimen(
-        n, int(seed), box=box, grading=config["specimen"].get("grading"),
+        n,
+        int(seed),
+        box=box,
+        grading=config["specimen"].get("grading"),
         density=float(config["material"]["density"]),
         thickness=float(config["material"]["thickness"]),
     )
@@ -1201,8 +1243,9 @@ def stability_scene(
     mat["tangential_stiffness"] *= factor
     if "friction" in case:
         mu = float(case["friction"])
-        mat["friction"] = {k: mu for k in ("particle_particle", "particle_wall",
-                                           "particle_membrane")}
+        mat["friction"] = {
+            k: mu for k in ("particle_particle", "particle_wall", "particle_membrane")
+        }
     if "damping_ratio" in case:
         # gamma = 2 zeta omega0 of the stiffest normal contact (the two smallest grains)
         gamma = 2.0 * float(case["damping_ratio"]) * _smallest_pair_omega(mat, specimen["radius"])
@@ -1239,8 +1282,11 @@ def stability_scene(
     }
     if case.get("membrane"):
         sc2 = config["scenarios"]["membrane"]
-        servo = {"mode": "force", "servo_time": float(config["servo"]["time"]),
-                 "servo_max_speed": float(config["servo"]["max_speed"])}
+        servo = {
+            "mode": "force",
+            "servo_time": float(config["servo"]["time"]),
+            "servo_max_speed": float(config["servo"]["max_speed"]),
+        }
         ramp = float(st["ramp_time"])
         scene["stages"] = [
             {
@@ -1255,10 +1301,12 @@ def stability_scene(
     else:
         wall = {"mode": "velocity", "velocity": speed, "max_displacement": u}
         scene["stages"] = [
-            {"name": "compact", "walls": {s: dict(wall) for s in SIDES},
-             "stop": {"displacement": u, "wall": "bottom"}},
-            {"name": "hold", "walls": {s: {"mode": "fixed"} for s in SIDES},
-             "stop": {"time": 1.0}},
+            {
+                "name": "compact",
+                "walls": {s: dict(wall) for s in SIDES},
+                "stop": {"displacement": u, "wall": "bottom"},
+            },
+            {"name": "hold", "walls": {s: {"mode": "fixed"} for s in SIDES}, "stop": {"time": 1.0}},
         ]
         load_time = u / speed
     dt_c = scene_dt_c(scene)
@@ -1295,12 +1343,28 @@ def guard_kind(stop_reason: str | None) -> str | None:
 
 # series that must be finite in every record
 CORE_SERIES = (
-    "time", "step", "kinetic_translational", "kinetic_rotational", "elastic_energy",
-    "work_external", "dissipated", "coordination_number", "max_contact_force",
-    "max_overlap_ratio", "area_fraction",
+    "time",
+    "step",
+    "kinetic_translational",
+    "kinetic_rotational",
+    "elastic_energy",
+    "work_external",
+    "dissipated",
+    "coordination_number",
+    "max_contact_force",
+    "max_overlap_ratio",
+    "area_fraction",
 )
-FINAL_ARRAYS = ("x", "y", "radius", "vx", "vy", "omega", "contact_normal_force",
-                "contact_tangential_force")
+FINAL_ARRAYS = (
+    "x",
+    "y",
+    "radius",
+    "vx",
+    "vy",
+    "omega",
+    "contact_normal_force",
+    "contact_tangential_force",
+)
 
 
 def final_overlaps(final: dict) -> dict:
@@ -1318,13 +1382,13 @@ def final_overlaps(final: dict) -> dict:
     worst = 0.0
     n = x.size
     for i in range(n):
-        dx = x[i] - x[i + 1:]
-        dy = y[i] - y[i + 1:]
+        dx = x[i] - x[i + 1 :]
+        dy = y[i] - y[i + 1 :]
         dist = np.hypot(dx, dy)
-        h = r[i] + r[i + 1:] - dist
-        pair = (kind[i] == 0) | (kind[i + 1:] == 0)
+        h = r[i] + r[i + 1 :] - dist
+        pair = (kind[i] == 0) | (kind[i + 1 :] == 0)
         if np.any(pair & (h > 0)):
-            ratio = h[pair] / np.minimum(r[i], r[i + 1:][pair])
+            ratio = h[pair] / np.minimum(r[i], r[i + 1 :][pair])
             worst = max(worst, float(np.max(ratio)))
     normal = ((1, 0), (-1, 0), (0, 1), (0, -1))
     for w in range(4):
@@ -1338,8 +1402,8 @@ def final_overlaps(final: dict) -> dict:
     chains = attrs.get("membrane_chains") or []
     if len(chains) == 2:
         (a0, b0), (a1, b1) = chains
-        left_y, left_x = y[a0:b0 + 1], x[a0:b0 + 1]
-        right_y, right_x = y[a1:b1 + 1], x[a1:b1 + 1]
+        left_y, left_x = y[a0 : b0 + 1], x[a0 : b0 + 1]
+        right_y, right_x = y[a1 : b1 + 1], x[a1 : b1 + 1]
         lo = np.interp(y[grains], left_y[np.argsort(left_y)], left_x[np.argsort(left_y)])
         hi = np.interp(y[grains], right_y[np.argsort(right_y)], right_x[np.argsort(right_y)])
         escaped += int(np.sum((x[grains] < lo) | (x[grains] > hi)))
@@ -1386,8 +1450,9 @@ def inspect_store(path: str) -> dict:
     if series_overlap > bound:
         problems.append(f"series max_overlap_ratio {series_overlap:.3g} > guard bound {bound}")
     final = read_group(path, "final")
-    final_finite = all(np.all(np.isfinite(np.asarray(final[a], float))) for a in FINAL_ARRAYS
-                       if a in final)
+    final_finite = all(
+        np.all(np.isfinite(np.asarray(final[a], float))) for a in FINAL_ARRAYS if a in final
+    )
     out = {
         "status": attrs.get("status"),
         "stop_reason": attrs.get("stop_reason"),
@@ -1436,11 +1501,19 @@ def classify_cell(outcome: str, inspection: dict | None, message: str | None = N
     if outcome == "error":
         return {"category": "error", "guard": None, "message": message, "problems": problems}
     if problems:
-        return {"category": "blown_up", "guard": guard_kind(reason), "message": reason,
-                "problems": problems}
+        return {
+            "category": "blown_up",
+            "guard": guard_kind(reason),
+            "message": reason,
+            "problems": problems,
+        }
     if outcome == "stopped":
-        return {"category": "guard", "guard": guard_kind(reason), "message": reason,
-                "problems": problems}
+        return {
+            "category": "guard",
+            "guard": guard_kind(reason),
+            "message": reason,
+            "problems": problems,
+        }
     return {"category": "stable", "guard": None, "message": None, "problems": problems}
 
 
@@ -1490,7 +1563,10 @@ def run_case(config: dict, case_name: str, out_dir: str) -> pd.DataFrame:
                 dt_c = scene_dt_c(scene)
                 strict = theory_limit(modes, integrator, dt_c)
                 practical = theory_limit(
-                    modes, integrator, dt_c, growth=float(st["growth"]),
+                    modes,
+                    integrator,
+                    dt_c,
+                    growth=float(st["growth"]),
                     steps=int(st["hold_steps"]),
                 )
             store = os.path.join(out_dir, f"{integrator}_dt{fraction:g}.zarr")
@@ -1520,8 +1596,11 @@ def run_case(config: dict, case_name: str, out_dir: str) -> pd.DataFrame:
                     "theory_mode_practical": practical["mode"],
                 }
             )
-            print(f"{case_name} {integrator} {fraction:g}: {cell['category']} "
-                  f"{cell['guard'] or ''} {cell['problems'] or ''}", flush=True)
+            print(
+                f"{case_name} {integrator} {fraction:g}: {cell['category']} "
+                f"{cell['guard'] or ''} {cell['problems'] or ''}",
+                flush=True,
+            )
     return pd.DataFrame(rows)
 
 
@@ -1609,6 +1688,7 @@ def assert_no_silent_garbage(summary: dict) -> None:
 
 def write_json(data, path: str) -> None:
     """Write ``data`` as indented JSON (NaN -> null)."""
+
     def clean(v):
         if isinstance(v, dict):
             return {k: clean(x) for k, x in v.items()}

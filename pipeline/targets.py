@@ -22,6 +22,7 @@ SCENARIOS = ("walls", "membrane", "combined")
 
 COMPACTION_TABLES = ("compaction_runs.csv", "compaction_summary.csv", "compaction_series.parquet")
 BIAXIAL_TABLES = ("biaxial_runs.csv", "biaxial_summary.csv", "biaxial_series.parquet")
+CHECK_TABLES = ("physical_checks.csv",)
 
 
 @dataclass(frozen=True)
@@ -121,7 +122,8 @@ def biaxial_stores(config: dict) -> list[str]:
 def table_paths(config: dict) -> dict[str, str]:
     """The aggregate tables, by file name."""
     root = results_dir(config)
-    return {name: f"{root}/tables/{name}" for name in COMPACTION_TABLES + BIAXIAL_TABLES}
+    names = COMPACTION_TABLES + BIAXIAL_TABLES + CHECK_TABLES
+    return {name: f"{root}/tables/{name}" for name in names}
 
 
 def reference_case(config: dict) -> Case:

@@ -352,7 +352,7 @@ class Simulation:
             self.walls.servo_time[k] = wall["servo_time"]
             self.walls.servo_max_speed[k] = wall["servo_max_speed"]
             self.walls.servo_integral_time[k] = wall.get(
-                "servo_integral_time", 100.0 * wall["servo_time"]
+                "servo_integral_time", 20.0 * wall["servo_time"]
             )
             if fresh:
                 self.walls.servo_integral[k] = 0.0

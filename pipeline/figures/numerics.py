@@ -71,9 +71,19 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
     for ax, metric in zip(axes, metrics, strict=False):
         m = d[d["metric"] == metric].sort_values("time_step", ascending=False)
         sns.lineplot(
-            data=m, x="wall_clock_s", y="error", hue="integrator", hue_order=order,
-            style="integrator", style_order=order, markers=True, dashes=False, sort=False,
-            estimator=None, ax=ax, legend=ax is axes[0],
+            data=m,
+            x="wall_clock_s",
+            y="error",
+            hue="integrator",
+            hue_order=order,
+            style="integrator",
+            style_order=order,
+            markers=True,
+            dashes=False,
+            sort=False,
+            estimator=None,
+            ax=ax,
+            legend=ax is axes[0],
         )
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -93,12 +103,20 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
                 & np.isclose(m["time_step"], point.get("time_step", -1.0), rtol=1e-6)
             ]
             if len(hit):
-                ax.scatter(hit["wall_clock_s"], hit["error"], marker=marker, s=size,
-                           facecolors="none", edgecolors="k", lw=1.2, zorder=5)
+                ax.scatter(
+                    hit["wall_clock_s"],
+                    hit["error"],
+                    marker=marker,
+                    s=size,
+                    facecolors="none",
+                    edgecolors="k",
+                    lw=1.2,
+                    zorder=5,
+                )
         ax.set_title(METRIC_TITLES.get(metric, metric), fontsize=9)
         ax.set_xlabel("compaction run time (s)")
         ax.set_ylabel("relative error")
-    for ax in axes[len(metrics):]:
+    for ax in axes[len(metrics) :]:
         ax.set_axis_off()
     if axes[0].get_legend() is not None:
         axes[0].legend(fontsize=7, title=None)
@@ -134,12 +152,24 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
             j = fractions.index(row["dt_over_dtc"])
             grid[i, j] = cats.index(row["category"])
             if row["category"] in ("guard", "blown_up") and isinstance(row["guard"], str):
-                ax.text(j, i, GUARD_LETTERS.get(row["guard"], "?"), ha="center", va="center",
-                        fontsize=7, color="k")
+                ax.text(
+                    j,
+                    i,
+                    GUARD_LETTERS.get(row["guard"], "?"),
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="k",
+                )
         ax.pcolormesh(
-            np.arange(len(fractions) + 1) - 0.5, np.arange(len(cases) + 1) - 0.5,
-            np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5, vmax=len(cats) - 0.5,
-            edgecolors="white", linewidth=0.8,
+            np.arange(len(fractions) + 1) - 0.5,
+            np.arange(len(cases) + 1) - 0.5,
+            np.ma.masked_invalid(grid),
+            cmap=cmap,
+            vmin=-0.5,
+            vmax=len(cats) - 0.5,
+            edgecolors="white",
+            linewidth=0.8,
         )
         ax.set_ylim(len(cases) - 0.5, -0.5)
         if limits is not None:
@@ -149,16 +179,25 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
                 for col, colour in (("theory_limit", "k"), ("theory_practical_limit", "0.45")):
                     v = row[col]
                     if np.isfinite(v) and v > 0:
-                        x = float(np.interp(np.log(v), logf, np.arange(len(fractions)),
-                                            left=-0.5, right=len(fractions) - 0.5))
+                        x = float(
+                            np.interp(
+                                np.log(v),
+                                logf,
+                                np.arange(len(fractions)),
+                                left=-0.5,
+                                right=len(fractions) - 0.5,
+                            )
+                        )
                         ax.plot([x, x], [i - 0.45, i + 0.45], color=colour, lw=2)
-        ax.set_xticks(range(len(fractions)), [f"{f:g}" for f in fractions], fontsize=7,
-                      rotation=90)
+        ax.set_xticks(range(len(fractions)), [f"{f:g}" for f in fractions], fontsize=7, rotation=90)
         ax.set_yticks(range(len(cases)), cases, fontsize=8)
         ax.set_xlabel("dt / dt_c")
         ax.set_title(INTEGRATOR_LABELS.get(integ, integ), fontsize=9)
     handles = [Patch(color=CATEGORY_COLOURS[c], label=c.replace("_", " ")) for c in cats]
     fig.legend(handles=handles, loc="outside lower center", ncol=len(cats), fontsize=8)
-    fig.suptitle("Stability map (letters: guard that stopped the run; bars: single-contact "
-                 "theory, black strict, grey practical)", fontsize=9)
+    fig.suptitle(
+        "Stability map (letters: guard that stopped the run; bars: single-contact "
+        "theory, black strict, grey practical)",
+        fontsize=9,
+    )
     return fig

@@ -17,3 +17,7 @@ tables = aggregate(
     dilatancy_window=params["analysis"]["dilatancy_window"],
 )
 write_tables(tables, dict(snakemake.output.items()))  # noqa: F821
+
+from pipeline.checks import format_checks  # noqa: E402
+
+print(format_checks(tables["physical_checks"]), flush=True)

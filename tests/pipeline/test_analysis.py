@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import synthetic
-from conftest import load_config
+from workflow_helpers import load_config
 
 from pipeline import aggregate as agg
 from pipeline import biaxial, scenarios, targets

@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import load_config
+from workflow_helpers import load_config
 
 from pipeline import checks, scenarios, targets
 from pipeline.biaxial import analyse_store, stage_rows, stress_strain

@@ -20,7 +20,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import load_config
+from workflow_helpers import load_config
 
 from pipeline import checks, scenarios, targets
 from pipeline.stores import read_attrs, read_group, read_series

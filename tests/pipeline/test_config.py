@@ -5,9 +5,9 @@ from __future__ import annotations
 import copy
 
 import pytest
-from conftest import ROOT, load_config, snakemake
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
+from workflow_helpers import ROOT, load_config, snakemake
 
 SCHEMA = str(ROOT / "config" / "config.schema.yaml")
 

@@ -10,9 +10,9 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT, load_config
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
+from workflow_helpers import ROOT, load_config
 
 from pipeline import numerics as nm
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import synthetic
-from conftest import load_config
+from workflow_helpers import load_config
 
 from pipeline import scenarios, targets
 

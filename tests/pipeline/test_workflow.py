@@ -10,7 +10,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from conftest import HERE, ROOT, load_config, snakemake
+from workflow_helpers import HERE, ROOT, load_config, snakemake
 
 from pipeline import targets
 
