@@ -38,15 +38,23 @@ servo:                        # force-controlled walls (docs/scene.md)
   max_speed: 0.05             # m/s
 
 numerics:
-  integrator: {name: gear5, alpha0: 0.1875}   # the paper's 5th-order Gear; alpha0 = 3/16
-  time_step: 1.0e-7           # s, the paper's (dt_c/10 is about 7e-6 s for r_min = 0.5 mm)
+  # The paper ran Gear-5 at 1e-7 s. The accuracy study (rule `accuracy`, docs/numerics.md)
+  # finds the errors of a scenario-1 compaction below the seed-to-seed spread for every
+  # dt <= dt_c/10 with either integrator (final wall force 1.3 % at dt_c/50 with Verlet
+  # against a 22 % spread; the force curve is chaotic: 2.6 % apart even at 1e-7 s), and
+  # Verlet cheaper per step. 2e-6 s is dt_c/37 for the grains and dt_c/18 for the membrane
+  # chains (dt_c 7.4e-5 s and 3.7e-5 s) and 5 steps of the biaxial servo's 1e-5 s: 50x fewer
+  # steps than the paper.
+  # For the paper's exact setting: {name: gear5, alpha0: 0.1875} and 1.0e-7.
+  integrator: {name: verlet}
+  time_step: 2.0e-6           # s
   allow_large_time_step: false
   neighbour_skin: 1.0e-4      # m
   guards: {max_overlap_fraction: 0.5, energy_growth_fraction: 0.2}
   checkpoint_every_steps: 200000
 
 record:
-  every_steps: 1000           # time-series sample interval (1e-4 s at dt = 1e-7 s)
+  every_steps: 50             # time-series sample interval (1e-4 s at dt = 2e-6 s)
   snapshot_displacements: [1.0e-3]   # m, bottom-wall displacement of the force networks (Fig 6, 10)
   snapshot_times: []          # s
 
@@ -83,7 +91,7 @@ biaxial:                      # on every compacted specimen (walls_speeds filter
     max_time: 0.2             # s
   inertial_number: 1.0e-3     # I = eps_dot d50 sqrt(rho t / p): sets the axial wall speed
   max_axial_strain: 0.15      # shear stage ends at this axial strain
-  record_every_steps: 1000
+  record_every_steps: 50
   analysis:
     residual_fraction: 0.2    # residual phi = mean over the last 20 % of the axial strain
     dilatancy_window: 0.01    # +- axial strain around the peak for d eps_v / d eps_a

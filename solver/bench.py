@@ -1063,6 +1063,29 @@ def machine():
     return {"cpu": model, "cpus": os.cpu_count(), "load_average_1min": load_average()}
 
 
+def code_version():
+    """The git commit of the checkout and whether solver/ has uncommitted edits (read-only)."""
+    here = Path(__file__).resolve().parent
+    info = {"git_commit": None, "solver_modified": None}
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10
+        )
+        info["git_commit"] = head.stdout.strip() or None
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "."],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+        if dirty.returncode == 0:
+            info["solver_modified"] = [ln[3:] for ln in dirty.stdout.splitlines()]
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return info
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="python -m solver.bench",
@@ -1136,7 +1159,11 @@ def main(argv=None):
         print(text, file=sys.stderr if args.json else sys.stdout, flush=True)
 
     host = machine()
-    log(f"machine: {host['cpu']}, {host['cpus']} CPUs, load {host['load_average_1min']}")
+    host.update(code_version())
+    log(
+        f"machine: {host['cpu']}, {host['cpus']} CPUs, load {host['load_average_1min']}; "
+        f"commit {host['git_commit']}, modified in solver/: {host['solver_modified']}"
+    )
     try:
         if args.profile:
             result = run_profile(args, log)
