@@ -43,7 +43,7 @@ numerics:
   # dt <= dt_c/10 with either integrator (final wall force 1.3 % at dt_c/50 with Verlet
   # against a 22 % spread; the force curve is chaotic: 2.6 % apart even at 1e-7 s), and
   # Verlet cheaper per step. 2e-6 s is dt_c/37 for the grains and dt_c/18 for the membrane
-  # chains (dt_c 7.4e-5 s and 3.7e-5 s) and 5 steps of the biaxial servo's 1e-5 s: 50x fewer
+  # chains (dt_c 7.4e-5 s and 3.7e-5 s) and 5 steps of the biaxial servo's 1e-5 s: 20x fewer
   # steps than the paper.
   # For the paper's exact setting: {name: gear5, alpha0: 0.1875} and 1.0e-7.
   integrator: {name: verlet}
