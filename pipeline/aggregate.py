@@ -48,7 +48,8 @@ def value_at_first_crossing(u: np.ndarray, f: np.ndarray, mark: float) -> float:
     """``f`` where ``u`` first reaches ``mark``, linearly interpolated; NaN if never."""
     u = np.asarray(u, dtype=float)
     f = np.asarray(f, dtype=float)
-    idx = np.nonzero(np.isfinite(u) & (u >= mark))[0]
+    # a wall stopped at u = mark lands there up to the round-off of its summed steps
+    idx = np.nonzero(np.isfinite(u) & (u >= mark * (1.0 - 1e-9)))[0]
     if idx.size == 0:
         return float("nan")
     j = int(idx[0])

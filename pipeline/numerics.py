@@ -658,13 +658,20 @@ def accuracy_specimen_params(config: dict, seed: int) -> dict:
 
 
 def study_config(config: dict, part: str) -> dict:
-    """The blocks of the workflow config that the ``part`` (``accuracy`` or ``stability``)
+    """The parts of the workflow config that the ``part`` (``accuracy`` or ``stability``)
     of the numerics study reads: passed to its jobs as params, so that a change elsewhere in
-    the config does not rerun them."""
+    the config (the study's own time step, say) does not rerun them."""
     ns = config["numerics_study"]
-    keep = ("specimen", "material", "membrane", "servo", "numerics")
-    out = {k: copy.deepcopy(config[k]) for k in keep}
-    out["scenarios"] = {k: copy.deepcopy(config["scenarios"][k]) for k in ("walls", "membrane")}
+    out = {k: copy.deepcopy(config[k]) for k in ("specimen", "material", "membrane")}
+    num = config["numerics"]
+    out["numerics"] = {
+        "guards": copy.deepcopy(num["guards"]),
+        "neighbour_skin": num["neighbour_skin"],
+    }
+    out["scenarios"] = {"walls": copy.deepcopy(config["scenarios"]["walls"])}
+    if part == "stability":
+        out["servo"] = copy.deepcopy(config["servo"])
+        out["scenarios"]["membrane"] = copy.deepcopy(config["scenarios"]["membrane"])
     out["numerics_study"] = {"integrators": list(ns["integrators"]), part: copy.deepcopy(ns[part])}
     return out
 
@@ -1062,7 +1069,9 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
                 "accurate": micro_ok and macro_ok,
                 "within_margin": bool(ratio <= margin * theory[integ]["limit"]),
                 "micro_max_error": float(micro["error"].max()),
-                "macro_errors": {m: float(e) for m, e in zip(macro["metric"], macro["error"])},
+                "macro_errors": dict(
+                    zip(macro["metric"], macro["error"].astype(float), strict=True)
+                ),
             }
         )
     frame = pd.DataFrame(per)
@@ -1711,8 +1720,8 @@ def write_json(data, path: str) -> None:
 
 
 def _study_time_scales(config: dict) -> dict:
-    """dt_c of the study's smallest grain and of its membrane chain, and the servo times: the
-    numbers a time step chosen from the recommendation must respect."""
+    """dt_c of the study's smallest grain and of its membrane chain: the numbers a time step
+    chosen from the recommendation must respect."""
     mat = config["material"]
     grading = config["specimen"].get("grading") or {}
     r_min = float(grading.get("radius_range", [5e-4])[0])
@@ -1723,14 +1732,16 @@ def _study_time_scales(config: dict) -> dict:
     return {
         "dt_c_grains": 2.0 * math.sqrt(m_min / float(mat["normal_stiffness"])),
         "dt_c_membrane_chain": 2.0 * math.sqrt(m_m / (4.0 * float(mem["bond_stiffness"]))),
-        "servo_time": float(config["servo"]["time"]),
     }
 
 
-def write_accuracy(config: dict, inputs: dict, outputs: dict, dpi: int = 150) -> dict:
+def write_accuracy(
+    config: dict, inputs: dict, outputs: dict, dpi: int = 150, servo_times: dict | None = None
+) -> dict:
     """Rule ``accuracy``: the tidy work-precision table, the runs table, the recommendation
     (YAML) and the figure, from the micro table and the run tables of the sweep, reference
-    and spread jobs. Returns the recommendation."""
+    and spread jobs; ``servo_times`` (name: s) go into the notes. Returns the
+    recommendation."""
     import yaml
 
     from pipeline.figures.common import save
@@ -1751,9 +1762,18 @@ def write_accuracy(config: dict, inputs: dict, outputs: dict, dpi: int = 150) ->
     rec = recommend(table, config, bands)
     scales = _study_time_scales(config)
     rec["study_time_scales"] = scales
+    servo_note = "A force-controlled wall's servo relaxes over servo_time: keep dt well below it."
+    if servo_times:
+        rec_dt = (rec.get("recommended") or {}).get("time_step")
+        parts = ", ".join(f"{k} {v:.1e} s" for k, v in servo_times.items())
+        servo_note = f"Servo times in the config: {parts}; keep dt well below them"
+        if rec_dt:
+            worst = min(servo_times.values())
+            servo_note += f" (the recommended dt is {rec_dt / worst:.2g} of the shortest)"
+        servo_note += "."
     notes = [
-        "From a scenario-1 compaction of {n} disks at {v} m/s (section 'accuracy' of "
-        "docs/numerics.md); dt/dt_c carries over to the full specimen (same smallest grain).".format(
+        "From a scenario-1 compaction of {n} disks at {v} m/s (docs/numerics.md); dt/dt_c "
+        "carries over to the full specimen (same smallest grain).".format(
             n=config["numerics_study"]["accuracy"]["macro"]["n"],
             v=config["numerics_study"]["accuracy"]["macro"]["speed"],
         ),
@@ -1761,8 +1781,7 @@ def write_accuracy(config: dict, inputs: dict, outputs: dict, dpi: int = 150) ->
         "dt is a larger fraction of it (see the stability map).".format(
             scales["dt_c_membrane_chain"], scales["dt_c_grains"]
         ),
-        "A force-controlled wall's servo relaxes over servo_time (here {:.1e} s; the biaxial "
-        "block may set a shorter one): keep dt well below it.".format(scales["servo_time"]),
+        servo_note,
     ]
     rec["notes"] = notes
     with open(outputs["recommendation"], "w") as fh:

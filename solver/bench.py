@@ -247,25 +247,30 @@ def contact_counts(sim):
 
 
 def time_once(warm, steps):
-    """Seconds of one ``advance(steps)`` from a copy of the warm state, and its rebuilds."""
+    """One ``advance(steps)`` from a copy of the warm state: (wall seconds by perf_counter,
+    CPU seconds of this thread, rebuilds). The CPU time leaves out the time the process was
+    descheduled, which other processes on a loaded machine cause."""
     sim = copy.deepcopy(warm)
     before = sim.rebuilds
+    c0 = time.thread_time()
     t0 = time.perf_counter()
     sim.advance(steps)
     seconds = time.perf_counter() - t0
-    return seconds, sim.rebuilds - before
+    cpu = time.thread_time() - c0
+    return seconds, cpu, sim.rebuilds - before
 
 
 def time_interleaved(runs, repeats):
     """``runs``: {key: (warm simulation, steps)}. Repeat ``repeats`` times, one run of each
     key per round, so that a burst of load from other processes hits all of them alike.
-    Returns {key: (seconds list, rebuilds list)}."""
-    out = {key: ([], []) for key in runs}
+    Returns {key: (wall seconds list, rebuilds list, CPU seconds list)}."""
+    out = {key: ([], [], []) for key in runs}
     for _ in range(repeats):
         for key, (warm, steps) in runs.items():
-            seconds, rebuilds = time_once(warm, steps)
+            seconds, cpu, rebuilds = time_once(warm, steps)
             out[key][0].append(seconds)
             out[key][1].append(rebuilds)
+            out[key][2].append(cpu)
     return out
 
 
@@ -293,11 +298,11 @@ def load_average():
 def benchmark(name, warm, steps, repeats, extra=None):
     """One record: best and median time per step, throughput and contacts."""
     load_before = load_average()
-    ((seconds, rebuilds),) = time_interleaved({name: (warm, steps)}, repeats).values()
-    return make_record(name, warm, steps, seconds, rebuilds, extra, load_before)
+    ((seconds, rebuilds, cpu),) = time_interleaved({name: (warm, steps)}, repeats).values()
+    return make_record(name, warm, steps, seconds, rebuilds, cpu, extra, load_before)
 
 
-def make_record(name, warm, steps, seconds, rebuilds, extra=None, load_before=None):
+def make_record(name, warm, steps, seconds, rebuilds, cpu, extra=None, load_before=None):
     """The record of timed repeats ``seconds`` of ``steps`` steps from ``warm``; counts the
     contacts in an untimed replay."""
     repeats = len(seconds)
@@ -314,6 +319,8 @@ def make_record(name, warm, steps, seconds, rebuilds, extra=None, load_before=No
         "us_per_step": us,
         "us_per_step_median": median / steps * 1e6,
         "us_per_step_all": [s / steps * 1e6 for s in seconds],
+        "cpu_us_per_step": min(cpu) / steps * 1e6,
+        "cpu_us_per_step_all": [c / steps * 1e6 for c in cpu],
         "particle_steps_per_second": n * steps / best,
         "ns_per_particle_step": best / steps / n * 1e9,
         "contacts_per_step": float(contacts),
@@ -478,8 +485,7 @@ def run_benchmark(args, log):
             {name: (sim, args.steps) for name, (sim, _) in warm.items()}, args.repeats
         )
         for name, (sim, extra) in warm.items():
-            seconds, rebuilds = timed[name]
-            record = make_record(name, sim, args.steps, seconds, rebuilds, extra, load_before)
+            record = make_record(name, sim, args.steps, *timed[name], extra, load_before)
             records.append(record)
             log(format_record(record))
         by_name = {rec["name"]: rec for rec in records}
@@ -537,6 +543,12 @@ def run_benchmark(args, log):
             record["baseline_warmup_steps"] = warmup
             record["baseline_ns_per_particle_step"] = base["ns_per_particle_step"]
             record["baseline_us_per_step_all"] = base["us_per_step_all"]
+            record["baseline_cpu_ns_per_particle_step"] = (
+                base["cpu_us_per_step"] * 1e3 / base["particles"]
+            )
+            record["cpu_cost_ratio_to_2658"] = (
+                record["cpu_us_per_step"] * 1e3 / record["particles"]
+            ) / record["baseline_cpu_ns_per_particle_step"]
             record["baseline_contacts_per_particle"] = base["contacts_per_step"] / base["particles"]
             record["contacts_per_particle"] = record["contacts_per_step"] / record["particles"]
             record["cost_ratio_to_2658"] = (
@@ -558,7 +570,7 @@ def format_record(rec):
     text = (
         f"{rec['name']:<32} {rec['integrator']:<6} N={rec['particles']:<8d} "
         f"steps={rec['steps']:<6d} {rec['us_per_step']:9.2f} us/step "
-        f"(median {rec['us_per_step_median']:.2f}) "
+        f"(median {rec['us_per_step_median']:.2f}, CPU {rec['cpu_us_per_step']:.2f}) "
         f"{rec['particle_steps_per_second']:.3e} particle-steps/s "
         f"{rec['ns_per_particle_step']:.2f} ns/particle-step "
         f"contacts/step {rec['contacts_per_step']:.0f} "
@@ -570,6 +582,7 @@ def format_record(rec):
     if "cost_ratio_to_2658" in rec:
         text += (
             f" ratio to 2658 {rec['cost_ratio_to_2658']:.2f} "
+            f"(CPU time {rec['cpu_cost_ratio_to_2658']:.2f}) "
             f"(2658 over the same window: {rec['baseline_ns_per_particle_step']:.2f} ns)"
         )
     return text
@@ -744,15 +757,17 @@ def _profile_loops():
     }
 
 
-def _best_per_call(fn, args_factory, reps, repeats=5):
-    """Best over ``repeats`` of seconds per call of ``fn(reps, *args)`` on fresh copies."""
+def _best_per_call(fn, args_factory, reps, repeats=5, clock=time.thread_time):
+    """Best over ``repeats`` of seconds per call of ``fn(reps, *args)`` on fresh copies, by
+    ``clock``: this thread's CPU time by default (a loaded machine's descheduling left out),
+    wall time (perf_counter) for the threaded loops, whose work is on other threads too."""
     fn(1, *args_factory())  # compile
     best = math.inf
     for _ in range(repeats):
         args = args_factory()
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(reps, *args)
-        best = min(best, (time.perf_counter() - t0) / reps)
+        best = min(best, (clock() - t0) / reps)
     return best
 
 
@@ -897,14 +912,17 @@ def threads_check(sim, loops, reps):
     scatter) and a per-particle pass (the drift of ``verlet_predict``)."""
     import numba
 
+    wall = time.perf_counter
     p = sim.particles
     nb = sim.neighbours
     out = np.zeros(nb.neighbour.shape[0])
     pair_args = (p.position, p.radius, nb.start, nb.neighbour, sim.material.normal_stiffness, out)
     drift_args = (p.position.copy(), p.velocity.copy(), sim.dt)
     result = {
-        "pair_serial_us": 1e6 * _best_per_call(loops["normal_serial"], lambda: pair_args, reps),
-        "particle_serial_us": 1e6 * _best_per_call(loops["drift_serial"], lambda: drift_args, reps),
+        "pair_serial_us": 1e6
+        * _best_per_call(loops["normal_serial"], lambda: pair_args, reps, clock=wall),
+        "particle_serial_us": 1e6
+        * _best_per_call(loops["drift_serial"], lambda: drift_args, reps, clock=wall),
         "threading_layer": None,
     }
     available = numba.config.NUMBA_NUM_THREADS
@@ -913,10 +931,10 @@ def threads_check(sim, loops, reps):
         for k in sorted({1, min(2, available)}):
             numba.set_num_threads(k)
             result[f"pair_prange_{k}_threads_us"] = 1e6 * _best_per_call(
-                loops["normal_parallel"], lambda: pair_args, reps
+                loops["normal_parallel"], lambda: pair_args, reps, clock=wall
             )
             result[f"particle_prange_{k}_threads_us"] = 1e6 * _best_per_call(
-                loops["drift_parallel"], lambda: drift_args, reps
+                loops["drift_parallel"], lambda: drift_args, reps, clock=wall
             )
         result["threading_layer"] = numba.threading_layer()
     finally:
@@ -973,7 +991,7 @@ def run_profile(args, log):
             record = benchmark(f"verlet-{label}", sim, local, args.repeats)
             # the measured step the kernels are compared with: without rebuilds (those are
             # added at the rate of the whole benchmark window)
-            step_us = record["us_per_step"]
+            step_us = record["cpu_us_per_step"]
             if record["rebuilds_per_repeat"] == 0:
                 rebuild_us = _rebuild_seconds(sim) * 1e6
                 step_us += rebuild_us * rebuilds
@@ -991,7 +1009,7 @@ def run_profile(args, log):
             }
             if gear_sim is not None:
                 g = benchmark("gear5-loose", gear_sim, local, args.repeats)
-                state["gear5_us_per_step"] = g["us_per_step"] + (
+                state["gear5_us_per_step"] = g["cpu_us_per_step"] + (
                     _rebuild_seconds(gear_sim) * 1e6 * rebuilds
                     if g["rebuilds_per_repeat"] == 0
                     else 0.0
@@ -1003,18 +1021,19 @@ def run_profile(args, log):
 
 
 def _rebuild_seconds(sim, repeats=5):
+    """Best CPU seconds of one neighbour-list rebuild (``Simulation._rebuild``)."""
     best = math.inf
     for _ in range(repeats):
         s = copy.deepcopy(sim)
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         s._rebuild()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.thread_time() - t0)
     return best
 
 
 def format_profile(state):
     lines = [
-        f"\nstate {state['state']}: {state['us_per_step']:.2f} us/step measured, "
+        f"\nstate {state['state']}: {state['us_per_step']:.2f} us/step measured (CPU time), "
         f"{state['contacts_per_step']:.0f} contacts of {state['neighbour_pairs_per_step']:.0f} "
         f"pairs, {state['rebuilds_per_step'] * 1e4:.2f} rebuilds per 10^4 steps",
         f"  {'kernel':<48} {'us/call':>9} {'calls':>8} {'us/step':>9} {'share':>7}",

@@ -46,6 +46,15 @@ def accuracy_inputs(wildcards):
     }
 
 
+def accuracy_servo_times(wildcards):
+    """Servo relaxation times of the config's force-controlled walls (s), for the notes."""
+    out = {"servo.time": float(config["servo"]["time"])}
+    biaxial = config.get("biaxial", {}).get("servo")
+    if biaxial:
+        out["biaxial.servo.time"] = float(biaxial["time"])
+    return out
+
+
 def stability_inputs(wildcards):
     cases = numerics.stability_cases(config)
     return [f"{NUM}/stability/{name}.csv" for name in cases]
@@ -171,6 +180,7 @@ rule accuracy:
         f"{R}/benchmarks/numerics/accuracy.tsv"
     params:
         config=accuracy_study_config,
+        servo_times=accuracy_servo_times,
         dpi=figure_dpi,
     threads: _numerics_resource("accuracy", "threads", 1)
     resources:

@@ -12,4 +12,5 @@ write_accuracy(
     dict(snakemake.input.items()),  # noqa: F821
     dict(snakemake.output.items()),  # noqa: F821
     dpi=int(snakemake.params.dpi),  # noqa: F821
+    servo_times=dict(snakemake.params.servo_times),  # noqa: F821
 )

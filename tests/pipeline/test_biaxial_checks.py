@@ -128,15 +128,19 @@ def test_friction_angle_in_the_physical_range(biaxial, scenario):
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_inertial_number_is_measured_and_warned_about(biaxial, quick, scenario):
     """The shear stage's inertial number, from the measured axial strain rate, is the one the
-    scene was built for (quick config: 3e-3), and a value above 1e-3 gives a warning."""
+    scene was built for (quick config: 1e-3, the quasi-static limit, so no warning), and a
+    value above the limit gives a warning."""
     path = biaxial[scenario]
-    with pytest.warns(checks.InertialNumberWarning, match="not quasi-static"):
+    target = float(quick["biaxial"]["inertial_number"])
+    with warnings.catch_warnings():
+        if target <= 1.0e-3:
+            warnings.simplefilter("error", checks.InertialNumberWarning)
         results = checks.biaxial_checks(path)
     (c,) = [r for r in results if r.name == "inertial_number"]
-    target = float(quick["biaxial"]["inertial_number"])
     assert c.value == pytest.approx(target, rel=0.05)
     assert c.passed is (target <= 1.0e-3)
-    # no warning at or below the limit
+    with pytest.warns(checks.InertialNumberWarning, match="not quasi-static"):
+        assert not checks.inertial_number_check(1.5e-3).passed
     with warnings.catch_warnings():
         warnings.simplefilter("error", checks.InertialNumberWarning)
         assert checks.inertial_number_check(0.9e-3).passed

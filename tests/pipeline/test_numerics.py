@@ -198,8 +198,16 @@ def test_classify_cell():
 def _tiny_map_config():
     config = load_config("quick.yaml")
     st = config["numerics_study"]["stability"]
-    st.update({"n": 12, "hold_steps": 50, "hold_time": 1e-4, "records": 10,
-               "dt_fractions": [0.1, 2.0], "integrators": ["verlet"]})
+    st.update(
+        {
+            "n": 12,
+            "hold_steps": 50,
+            "hold_time": 1e-4,
+            "records": 10,
+            "dt_fractions": [0.1, 2.0],
+            "integrators": ["verlet"],
+        }
+    )
     st["cases"] = [{"name": "baseline"}]
     return config
 
@@ -263,15 +271,32 @@ def _synthetic_table(config):
     for integ in ("verlet", "gear5_316"):
         for label, n in steps.items():
             micro_err = 0.02 if label == "dt_c/5" else 0.001
-            rows.append({"scale": "micro", "metric": "pair_restitution", "integrator": integ,
-                         "time_step_label": label, "time_step": fractions[label] * 7.38e-5,
-                         "error": micro_err})
+            rows.append(
+                {
+                    "scale": "micro",
+                    "metric": "pair_restitution",
+                    "integrator": integ,
+                    "time_step_label": label,
+                    "time_step": fractions[label] * 7.38e-5,
+                    "error": micro_err,
+                }
+            )
             for metric in nm.JUDGED_MACRO:
-                rows.append({"scale": "macro", "metric": metric, "integrator": integ,
-                             "time_step_label": label, "time_step": fractions[label] * 7.38e-5,
-                             "dt_over_dtc": fractions[label], "error": 0.005,
-                             "seed_spread": 0.2, "wall_clock_s": n * 1e-4,
-                             "compaction_steps": n, "status": "completed"})
+                rows.append(
+                    {
+                        "scale": "macro",
+                        "metric": metric,
+                        "integrator": integ,
+                        "time_step_label": label,
+                        "time_step": fractions[label] * 7.38e-5,
+                        "dt_over_dtc": fractions[label],
+                        "error": 0.005,
+                        "seed_spread": 0.2,
+                        "wall_clock_s": n * 1e-4,
+                        "compaction_steps": n,
+                        "status": "completed",
+                    }
+                )
     return pd.DataFrame(rows)
 
 
