@@ -216,6 +216,7 @@ properties:
       isotropic_hold: {$ref: "#/$defs/hold"}
       inertial_number: {type: number, exclusiveMinimum: 0, maximum: 1.0}
       max_axial_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      shear_ramp_time: {type: number, minimum: 0, maximum: 100.0}   # s, walls reach the shear speed
       record_every_steps: {type: integer, minimum: 1, maximum: 100000000}
       analysis:
         type: object

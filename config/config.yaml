@@ -91,6 +91,8 @@ biaxial:                      # on every compacted specimen (walls_speeds filter
     max_time: 0.2             # s
   inertial_number: 1.0e-3     # I = eps_dot d50 sqrt(rho t / p): sets the axial wall speed
   max_axial_strain: 0.15      # shear stage ends at this axial strain
+  shear_ramp_time: 0.01       # s, top and bottom walls reach the shear speed linearly (a step
+                              # in their speed sends an impact through the specimen)
   record_every_steps: 50
   analysis:
     residual_fraction: 0.2    # residual phi = mean over the last 20 % of the axial strain

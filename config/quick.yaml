@@ -71,6 +71,7 @@ biaxial:
   isotropic_hold: {kinetic_energy_fraction: 1.0e-3, min_time: 0.02, max_time: 0.05}
   inertial_number: 1.0e-3
   max_axial_strain: 0.05
+  shear_ramp_time: 0.005
   record_every_steps: 20
   analysis:
     residual_fraction: 0.2

@@ -279,6 +279,8 @@ def biaxial_scene_from_state(
     # Each wall moves half the axial shortening; the wall limit (twice that) is only a guard,
     # the stage ends on the axial strain measured from its start.
     moving = {"mode": "velocity", "velocity": speed, "max_displacement": 2.0 * travel}
+    if "shear_ramp_time" in b:  # the walls accelerate from rest: a speed step is an impact
+        moving["ramp_time"] = _f(b["shear_ramp_time"])
     shear = {
         "name": "shear",
         "pressure": pressure,

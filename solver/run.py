@@ -137,6 +137,7 @@ class Simulation:
             active=np.ones(4, np.int64),
             speed=np.zeros(4),
             max_displacement=np.full(4, 10.0),
+            speed_ramp_time=np.zeros(4),
             servo_time=np.full(4, 2e-4),
             servo_max_speed=np.full(4, 0.05),
             servo_integral_time=np.zeros(4),
@@ -349,6 +350,7 @@ class Simulation:
             self.walls.mode[k] = MODES[wall["mode"]]
             self.walls.speed[k] = wall["velocity"]
             self.walls.max_displacement[k] = wall["max_displacement"]
+            self.walls.speed_ramp_time[k] = wall.get("ramp_time", 0.0)
             self.walls.servo_time[k] = wall["servo_time"]
             self.walls.servo_max_speed[k] = wall["servo_max_speed"]
             self.walls.servo_integral_time[k] = wall.get(

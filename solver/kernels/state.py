@@ -49,6 +49,7 @@ Walls = namedtuple(
         "active",  # [4] int64: 1 wall present, 0 removed (replaced by a membrane)
         "speed",  # [4] prescribed inward speed, m/s (velocity mode)
         "max_displacement",  # [4] inward displacement at which a velocity wall stops, m
+        "speed_ramp_time",  # [4] a velocity wall reaches its speed linearly over this time, s
         "servo_time",  # [4] relaxation time of the force servo, s
         "servo_max_speed",  # [4] bound on the servo speed, m/s
         "servo_integral_time",  # [4] integral time of the servo, s (0: proportional only)

@@ -148,6 +148,7 @@ def advance(
                 material.normal_stiffness,
                 material.membrane_radius,
                 dt,
+                stage_time,
             )
             if control.has_membrane:
                 constrain_chain_ends(particles, membranes, walls, material, dt)

@@ -54,10 +54,22 @@ def loaded_length(walls, particles, membranes, wall, membrane_radius):
 
 
 @njit(cache=True, error_model="numpy")
-def move_walls(walls, particles, membranes, pressure, normal_stiffness, membrane_radius, time_step):
+def move_walls(
+    walls,
+    particles,
+    membranes,
+    pressure,
+    normal_stiffness,
+    membrane_radius,
+    time_step,
+    stage_time=0.0,
+):
     """Advance every active wall by one step; returns the work the walls did on the specimen, J.
 
-    The work is the trapezoidal rule on the wall's normal force over its displacement; the
+    A velocity wall starts from rest and reaches its speed linearly over ``speed_ramp_time``
+    (stage time ``stage_time`` [s]): a step in the wall speed sends an impact through the
+    specimen. The work is the trapezoidal rule on the wall's normal force over its
+    displacement; the
     force from the previous evaluation is the start value, the end value is added by
     ``wall_work_end`` after the new forces are known.
     """
@@ -72,7 +84,11 @@ def move_walls(walls, particles, membranes, pressure, normal_stiffness, membrane
             moved = INWARD_SIGN[w] * (walls.position[w] - walls.origin[w])
             left_to_go = walls.max_displacement[w] - moved
             if left_to_go > 0.0:
-                speed = min(walls.speed[w], left_to_go / time_step)
+                target = walls.speed[w]
+                ramp = walls.speed_ramp_time[w]
+                if ramp > 0.0 and stage_time < ramp:
+                    target *= stage_time / ramp
+                speed = min(target, left_to_go / time_step)
         elif mode == FORCE:
             length = loaded_length(walls, particles, membranes, w, membrane_radius)
             target = pressure * length

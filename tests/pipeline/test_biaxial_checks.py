@@ -122,7 +122,11 @@ def test_friction_angle_in_the_physical_range(biaxial, scenario):
     results = checks.friction_angle(summary, (0.15, 0.6))
     assert all(c.passed for c in results), [c.detail for c in results]
     assert summary["phi_peak_deg"] >= summary["phi_residual_deg"]
-    assert np.all(curve["q"].iloc[1:] > 0.0)  # compression throughout
+    # the test starts from the isotropic state (the walls accelerate from rest, so there is no
+    # impact), and is in compression once the walls are at speed
+    assert abs(curve["q"].iloc[0]) < 0.05 * 5000.0
+    loaded = curve["eps_a"] >= 0.005
+    assert np.all(curve["q"][loaded] > 0.0)
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
