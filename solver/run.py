@@ -240,6 +240,10 @@ class Simulation:
             last,
             orientation,
             np.zeros((len(chains), 2)),
+            # the ends' vertical velocities as they are: no inertia force at the start
+            np.array(
+                [[self.particles.velocity[a, 1], self.particles.velocity[b, 1]] for a, b in chains]
+            ).reshape(len(chains), 2),
         )
 
     def _control(self, stage_start_time=None):

@@ -81,11 +81,12 @@ def pressure_forces(particles, membranes, pressure, thickness, step_velocity, ti
 
 
 @njit(cache=True, error_model="numpy")
-def constrain_chain_ends(particles, membranes, walls, material, time_step):
+def constrain_chain_ends(particles, membranes, walls, material, time_step, after_predictor):
     """Put each chain end on its wall (centre one membrane radius inside the wall line).
 
     The ends slide freely along the wall; their vertical motion is the wall's. Called after
-    the predictor (positions) and after the corrector (velocities).
+    the predictor (positions; ``after_predictor`` keeps the ends' previous vertical velocity
+    for their inertia in :func:`chain_end_reactions`) and after the corrector (velocities).
     """
     position = particles.position
     velocity = particles.velocity
@@ -103,6 +104,8 @@ def constrain_chain_ends(particles, membranes, walls, material, time_step):
                 i = membranes.chain_last[c]
                 y = walls.position[3] - r_m
                 vy = -walls.inward_velocity[3]
+            if after_predictor:
+                membranes.end_velocity[c, end] = velocity[i, 1]
             position[i, 1] = y
             velocity[i, 1] = vy
             eval_velocity[i, 1] = vy
@@ -115,15 +118,28 @@ def constrain_chain_ends(particles, membranes, walls, material, time_step):
 
 
 @njit(cache=True, error_model="numpy")
-def chain_end_reactions(particles, membranes):
+def chain_end_reactions(particles, membranes, time_step):
     """Vertical force the walls exert on the chain ends so that they follow the walls, N.
 
-    Stored in ``membranes.end_reaction[c, 0 (bottom) / 1 (top)]`` and removed from the
-    particles' forces (the ends have prescribed vertical motion).
+    It balances the other forces on the end and accelerates its mass with the wall (a servo
+    wall changes speed). Stored in ``membranes.end_reaction[c, 0 (bottom) / 1 (top)]`` and
+    removed from the particles' forces (the ends have prescribed vertical motion). Returns
+    the work the walls did on the ends over this step, J: the ends' change of vertical kinetic
+    energy plus the work against the other forces (not the wall's trapezoidal rule, which
+    would count an impulsive inertia force twice).
     """
     force = particles.force
+    velocity = particles.velocity
+    mass = particles.mass
+    work = 0.0
     for c in range(membranes.chain_first.shape[0]):
         for end in range(2):
             i = membranes.chain_first[c] if end == 0 else membranes.chain_last[c]
-            membranes.end_reaction[c, end] = -force[i, 1]
+            v_new = velocity[i, 1]
+            v_old = membranes.end_velocity[c, end]
+            inertia = mass[i] * (v_new - v_old) / time_step
+            membranes.end_reaction[c, end] = inertia - force[i, 1]
+            work += 0.5 * mass[i] * (v_new * v_new - v_old * v_old)
+            work -= force[i, 1] * v_new * time_step
             force[i, 1] = 0.0
+    return work

@@ -75,6 +75,7 @@ Membranes = namedtuple(
         "chain_last",  # [c] index of the top particle of each chain (contiguous range)
         "orientation",  # [c] -1.0 left chain (inward is +x), +1.0 right chain
         "end_reaction",  # [c, 2] vertical force the bottom/top wall exerts on the chain end, N
+        "end_velocity",  # [c, 2] vertical velocity of the chain ends in the previous step, m/s
     ],
 )
 

@@ -80,9 +80,9 @@ def evaluate_forces(
         work += pressure_forces(
             particles, membranes, pressure, material.thickness, step_velocity, dt
         )
-        chain_end_reactions(particles, membranes)
+        work += chain_end_reactions(particles, membranes, dt)
         # the walls carry the chain ends: their reactions are part of the wall force the
-        # servo controls (the work of them is in the walls' trapezoidal work)
+        # servo controls and records (their work is counted above, not in the walls' work)
         walls.membrane_force[BOTTOM] = 0.0
         walls.membrane_force[TOP] = 0.0
         for c in range(membranes.chain_first.shape[0]):
@@ -151,7 +151,7 @@ def advance(
                 stage_time,
             )
             if control.has_membrane:
-                constrain_chain_ends(particles, membranes, walls, material, dt)
+                constrain_chain_ends(particles, membranes, walls, material, dt, True)
             drifted = _drift_check(position, particles.reference_position, limit2)
             if drifted >= 0 and not np.isfinite(position[drifted, 0] + position[drifted, 1]):
                 status[CODE] = NONFINITE
@@ -181,7 +181,7 @@ def advance(
                 control.gear_alpha0,
             )
         if control.has_membrane:
-            constrain_chain_ends(particles, membranes, walls, material, dt)
+            constrain_chain_ends(particles, membranes, walls, material, dt, False)
         accumulators[WORK] += work
         accumulators[DISSIPATED] += lost
         accumulators[TIME] += dt

@@ -109,15 +109,17 @@ def move_walls(
         walls.inward_velocity[w] = speed
         step = speed * time_step
         walls.position[w] += INWARD_SIGN[w] * step
-        work += 0.5 * walls.force[w] * step
+        work += 0.5 * (walls.force[w] - walls.membrane_force[w]) * step
     return work
 
 
 @njit(cache=True, error_model="numpy")
 def wall_work_end(walls, time_step):
-    """Second half of the trapezoidal wall work: new normal force times this step's move, J."""
+    """Second half of the trapezoidal wall work: new normal force of the grains times this
+    step's move, J (the chain ends' work is counted by ``chain_end_reactions``)."""
     work = 0.0
     for w in range(4):
         if walls.active[w] == 1:
-            work += 0.5 * walls.force[w] * walls.inward_velocity[w] * time_step
+            grains = walls.force[w] - walls.membrane_force[w]  # chain ends: their own work
+            work += 0.5 * grains * walls.inward_velocity[w] * time_step
     return work
