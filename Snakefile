@@ -14,9 +14,12 @@ include: "pipeline/rules/specimen.smk"
 include: "pipeline/rules/compaction.smk"
 include: "pipeline/rules/biaxial.smk"
 include: "pipeline/rules/analysis.smk"
+include: "pipeline/rules/numerics.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
+        rules.accuracy.output,
+        rules.stability.output,

@@ -65,6 +65,16 @@ wildcard_constraints:
     stability_case=r"[a-z][a-z0-9_]*",
 
 
+def first_accuracy_specimen(wildcards):
+    """The specimen the time-step sweep and the reference run use (the first seed)."""
+    return _accuracy_specimen(_accuracy_seeds()[0])
+
+
+def accuracy_specimen_of_seed(wildcards):
+    """The specimen of one seed of the seed-spread runs."""
+    return _accuracy_specimen(wildcards.seed)
+
+
 rule accuracy_specimen:
     output:
         store=directory(f"{NUM}/accuracy/specimens/seed{{seed}}.zarr"),
@@ -101,7 +111,7 @@ rule accuracy_micro:
 
 rule accuracy_sweep:
     input:
-        specimen=lambda w: _accuracy_specimen(_accuracy_seeds()[0]),
+        specimen=first_accuracy_specimen,
     output:
         runs=f"{NUM}/accuracy/sweep/{{integrator}}.csv",
         stores=directory(f"{NUM}/accuracy/sweep/{{integrator}}"),
@@ -122,7 +132,7 @@ rule accuracy_sweep:
 
 rule accuracy_reference:
     input:
-        specimen=lambda w: _accuracy_specimen(_accuracy_seeds()[0]),
+        specimen=first_accuracy_specimen,
     output:
         runs=f"{NUM}/accuracy/reference.csv",
         stores=directory(f"{NUM}/accuracy/reference"),
@@ -143,7 +153,7 @@ rule accuracy_reference:
 
 rule accuracy_spread:
     input:
-        specimen=lambda w: _accuracy_specimen(w.seed),
+        specimen=accuracy_specimen_of_seed,
     output:
         runs=f"{NUM}/accuracy/spread/seed{{seed}}.csv",
         stores=directory(f"{NUM}/accuracy/spread/seed{{seed}}"),
