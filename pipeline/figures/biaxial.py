@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
-from pipeline.figures.common import case_label, new_figure, no_data
+from pipeline.figures.common import case_label, mean_std_table, new_figure, no_data
 
 GRID_POINTS = 200
 
@@ -95,8 +95,6 @@ def friction_angle(series: pd.DataFrame):
 
 def results_table(summary: pd.DataFrame) -> pd.DataFrame:
     """Biaxial results per compaction case: mean ± std over seeds."""
-    if summary.empty:
-        return pd.DataFrame()
     cols = {
         "area_fraction_start": ("area fraction at shear start", "{:.4f}"),
         "coordination_number_start": ("coordination number", "{:.2f}"),
@@ -107,24 +105,4 @@ def results_table(summary: pd.DataFrame) -> pd.DataFrame:
         "psi_peak_deg": ("ψ at peak (°)", "{:.1f}"),
         "wall_clock_s": ("wall clock (s)", "{:.0f}"),
     }
-    out = pd.DataFrame(
-        {
-            "compaction": [
-                case_label(s, c, v)
-                for s, c, v in zip(
-                    summary["scenario"], summary["case"], summary["speed"], strict=True
-                )
-            ],
-            "seeds": summary["n_seeds"],
-        }
-    )
-    for col, (name, fmt) in cols.items():
-        if f"{col}_mean" not in summary:
-            continue
-        out[name] = [
-            "-"
-            if not np.isfinite(m)
-            else fmt.format(m) + ("" if not np.isfinite(s) else " ± " + fmt.format(s))
-            for m, s in zip(summary[f"{col}_mean"], summary[f"{col}_std"], strict=True)
-        ]
-    return out
+    return mean_std_table(summary, cols, "compaction")

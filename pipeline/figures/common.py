@@ -135,6 +135,38 @@ def draw_force_network(ax, snap: dict, box: dict | None = None, max_width: float
     return fmax
 
 
+def mean_std_table(summary, columns: dict, first: str, scales: dict | None = None):
+    """A readable table of per-case summaries: one row per case, "mean ± std" over seeds.
+
+    ``summary``: a ``*_summary`` table (``<col>_mean``, ``<col>_std``, scenario, case, speed,
+    n_seeds); ``columns``: {column: (heading, format)}; ``first``: the heading of the case
+    column; ``scales``: {column: factor} for unit changes (e.g. m -> mm).
+    """
+    import pandas as pd
+
+    if summary.empty:
+        return pd.DataFrame()
+    scales = scales or {}
+    labels = [
+        case_label(s, c, v)
+        for s, c, v in zip(summary["scenario"], summary["case"], summary["speed"], strict=True)
+    ]
+    out = pd.DataFrame({first: labels, "seeds": summary["n_seeds"]})
+    for col, (name, fmt) in columns.items():
+        if f"{col}_mean" not in summary:
+            continue
+        scale = scales.get(col, 1.0)
+        mean = summary[f"{col}_mean"] * scale
+        std = summary[f"{col}_std"] * scale
+        out[name] = [
+            "-"
+            if not np.isfinite(m)
+            else fmt.format(m) + ("" if not np.isfinite(sd) else " ± " + fmt.format(sd))
+            for m, sd in zip(mean, std, strict=True)
+        ]
+    return out
+
+
 def no_data(ax, text: str) -> None:
     """Mark an axes whose data the run did not produce."""
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, wrap=True)

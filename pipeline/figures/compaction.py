@@ -16,6 +16,7 @@ from pipeline.figures.common import (
     draw_box,
     draw_disks,
     draw_force_network,
+    mean_std_table,
     new_figure,
     no_data,
     speed_label,
@@ -173,8 +174,6 @@ def specimen_picture(arrays: dict, box: dict, title: str):
 
 def compaction_table(summary: pd.DataFrame) -> pd.DataFrame:
     """The compaction results as a readable table: mean +- std over seeds."""
-    if summary.empty:
-        return pd.DataFrame()
     cols = {
         "area_fraction_final": ("final area fraction", "{:.4f}"),
         "coordination_number_final": ("coordination number", "{:.2f}"),
@@ -184,27 +183,4 @@ def compaction_table(summary: pd.DataFrame) -> pd.DataFrame:
         "energy_residual_final": ("energy residual", "{:.2e}"),
         "wall_clock_s": ("wall clock (s)", "{:.0f}"),
     }
-    out = pd.DataFrame(
-        {
-            "run": [
-                case_label(s, c, v)
-                for s, c, v in zip(
-                    summary["scenario"], summary["case"], summary["speed"], strict=True
-                )
-            ],
-            "seeds": summary["n_seeds"],
-        }
-    )
-    for col, (name, fmt) in cols.items():
-        if f"{col}_mean" not in summary:
-            continue
-        scale = MM if col == "membrane_straightness_m" else 1.0
-        mean = summary[f"{col}_mean"] * scale
-        std = summary[f"{col}_std"] * scale
-        out[name] = [
-            "-"
-            if not np.isfinite(m)
-            else fmt.format(m) + ("" if not np.isfinite(s) else " ± " + fmt.format(s))
-            for m, s in zip(mean, std, strict=True)
-        ]
-    return out
+    return mean_std_table(summary, cols, "run", {"membrane_straightness_m": MM})
