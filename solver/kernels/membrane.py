@@ -121,12 +121,12 @@ def constrain_chain_ends(particles, membranes, walls, material, time_step, after
 def chain_end_reactions(particles, membranes, time_step):
     """Vertical force the walls exert on the chain ends so that they follow the walls, N.
 
-    It balances the other forces on the end and accelerates its mass with the wall (a servo
-    wall changes speed). Stored in ``membranes.end_reaction[c, 0 (bottom) / 1 (top)]`` and
-    removed from the particles' forces (the ends have prescribed vertical motion). Returns
-    the work the walls did on the ends over this step, J: the ends' change of vertical kinetic
-    energy plus the work against the other forces (not the wall's trapezoidal rule, which
-    would count an impulsive inertia force twice).
+    The reaction balances the other forces on the end; it is stored in
+    ``membranes.end_reaction[c, 0 (bottom) / 1 (top)]`` and removed from the particles' forces
+    (the ends have prescribed vertical motion). Returns the work the walls did on the ends
+    over this step, J: the work against the other forces plus the ends' change of vertical
+    kinetic energy (a servo wall changes speed; without that term the energy the ends gain
+    would come from nowhere).
     """
     force = particles.force
     velocity = particles.velocity
@@ -137,8 +137,10 @@ def chain_end_reactions(particles, membranes, time_step):
             i = membranes.chain_first[c] if end == 0 else membranes.chain_last[c]
             v_new = velocity[i, 1]
             v_old = membranes.end_velocity[c, end]
-            inertia = mass[i] * (v_new - v_old) / time_step
-            membranes.end_reaction[c, end] = inertia - force[i, 1]
+            # the force that holds the end against the others: what the wall carries and its
+            # servo sees (the inertia of the end is left out of it: with a stiff servo it
+            # would feed back through the wall's own acceleration)
+            membranes.end_reaction[c, end] = -force[i, 1]
             work += 0.5 * mass[i] * (v_new * v_new - v_old * v_old)
             work -= force[i, 1] * v_new * time_step
             force[i, 1] = 0.0
