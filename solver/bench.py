@@ -442,7 +442,7 @@ def run_benchmark(args, log):
         reference_warm = {}
         warm = {}
         for name in args.configs:
-            integrator, mu, dense = CONFIGS[name]
+            dense = CONFIGS[name][2]
             extra = dict(common)
             if dense:
                 sim = start_simulation(
@@ -607,7 +607,7 @@ def summary_lines(records):
             f"target Gear-5 <= 1.4 x Verlet: {g['ratio_to_verlet_per_step']:.2f} x, "
             f"{verdict(g['target_met'])}"
         )
-    if "verlet-dense" in by_name:
+    if "verlet-dense" in by_name and by_name["verlet-dense"]["ns_per_contact"] is not None:
         d = by_name["verlet-dense"]
         lines.append(
             f"target <= 20 ns/contact (dense, {100 * d['contact_fraction_of_pairs']:.0f}% of "
@@ -694,6 +694,15 @@ def _profile_loops():
             wall_work_end(walls, dt)
 
     @njit
+    def composed_forces_loop(reps, p, walls, nb, material, dt, sv):
+        # the work of evaluate_forces for these scenes, called from a small loop
+        for _ in range(reps):
+            p.force.reshape(-1)[:] = 0.0
+            pair_forces(p, nb, material, dt, sv)
+            wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
+            wall_work_end(walls, dt)
+
+    @njit
     def zero_forces_loop(reps, p):
         for _ in range(reps):
             p.force.reshape(-1)[:] = 0.0
@@ -752,6 +761,7 @@ def _profile_loops():
         "pair_forces": pair_forces_loop,
         "wall_forces": wall_forces_loop,
         "zero_forces": zero_forces_loop,
+        "composed_forces": composed_forces_loop,
         "normal_serial": normal_serial,
         "normal_parallel": normal_parallel,
     }
@@ -854,6 +864,12 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         )(fresh()),
     )
     zero = per_call("zero_forces", lambda: (fresh().particles,))
+    composed = per_call(
+        "composed_forces",
+        lambda: (
+            lambda s: (s.particles, s.walls, s.neighbours, s.material, dt, s.particles.velocity)
+        )(fresh()),
+    )
     add("evaluate_forces (total of the next three)", evaluate, 1.0, "", summed=False)
     add("  pair_forces", pair)
     add("  wall_forces + wall_work_end", wall)
@@ -887,6 +903,8 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         "measured step - sum of the above",
     )
     extra = {
+        "composed_forces_us": composed,
+        "evaluate_forces_us": evaluate,
         "pair_forces_frictionless_us": frictionless,
         "pair_forces_us": pair,
         "zero_forces_us": zero,
@@ -1045,6 +1063,11 @@ def format_profile(state):
             f"{row['us_per_step']:9.3f} {'' if share is None else f'{100 * share:6.1f}%'}"
             + (f"  ({row['note']})" if row["note"] else "")
         )
+    lines.append(
+        f"  zeroing + pair_forces + wall_forces + wall_work_end from one small loop: "
+        f"{state['composed_forces_us']:.2f} us (evaluate_forces: "
+        f"{state['evaluate_forces_us']:.2f} us)"
+    )
     lines.append(
         f"  pair_forces with mu = 0: {state['pair_forces_frictionless_us']:.2f} us "
         f"(mu = 0.5: {state['pair_forces_us']:.2f} us)"
