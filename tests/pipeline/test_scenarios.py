@@ -42,7 +42,7 @@ def test_walls_scene_follows_scenario_1(study_config):
     assert scene["seed"] == 2
     assert scene["particles"] == {"store": "s.zarr"}
     assert scene["box"] == {"left": 0.0, "right": 0.05, "bottom": 0.0, "top": 0.10}
-    assert scene["time_step"] == 1.0e-7
+    assert scene["time_step"] == study_config["numerics"]["time_step"]
     assert scene["gravity"] == [0.0, 0.0]
     (stage,) = scene["stages"]
     for side in ("left", "right", "bottom", "top"):

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from workflow_helpers import HERE, ROOT, load_config, snakemake
 
-from pipeline import targets
+from pipeline import numerics, targets
 
 
 def _jobs(output: str) -> dict[str, int]:
@@ -37,7 +37,19 @@ def test_dry_run_plans_the_whole_study(tmp_path):
     config["results_dir"] = str(tmp_path / "results")
     n_seeds = len(config["seeds"])
     n_cases = len(targets.compaction_cases(config))
-    assert jobs == {
+    study = config["numerics_study"]
+    n_accuracy_seeds = len(study["accuracy"]["macro"]["seeds"])
+    numerics_jobs = {
+        "accuracy_specimen": n_accuracy_seeds,
+        "accuracy_micro": 1,
+        "accuracy_sweep": len(study["integrators"]),
+        "accuracy_reference": 1,
+        "accuracy_spread": n_accuracy_seeds,
+        "accuracy": 1,
+        "stability_case": len(numerics.stability_cases(config)),
+        "stability": 1,
+    }
+    expected = {
         "specimen": n_seeds,
         "compact": n_cases * n_seeds,
         "biaxial_run": len(targets.biaxial_cases(config)) * n_seeds,
@@ -45,8 +57,10 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "aggregate": 1,
         "figures": 1,
         "all": 1,
-        "total": sum([n_seeds, 2 * n_cases * n_seeds, 4]),
+        **numerics_jobs,
     }
+    expected["total"] = sum(expected.values())
+    assert jobs == expected
     for speed in ("v0.5", "v0.2", "v0.05", "v0.01"):
         for seed in config["seeds"]:
             assert f"compaction/walls/{speed}/seed{seed}.zarr" in out
@@ -149,6 +163,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     results = tmp_path / "results"
     quick = ROOT / "config" / "quick.yaml"
     res = snakemake(
+        "study",  # the paper's chain; the numerics studies need the real solver
         "--cores",
         "2",
         "--nolock",
@@ -165,6 +180,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
         assert Path(path).exists(), path
     report = tmp_path / "report.html"
     res = snakemake(
+        "study",
         "--nolock",
         "--configfile",
         str(quick),
