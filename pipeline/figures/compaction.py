@@ -57,19 +57,26 @@ def _lines(ax, frame: pd.DataFrame, y: str, order=None) -> None:
     ax.legend(title=None, fontsize=8)
 
 
-def reaction_force_walls(series: pd.DataFrame, title: str | None = None):
-    """Fig 5: bottom-wall reaction force vs wall displacement, one curve per wall speed."""
+def _walls_curves(series: pd.DataFrame, column: str, name: str):
+    """(figure, axes, frame of ``column`` as ``name`` against u, speed order) for the
+    scenario-1 runs, one curve per wall speed; frame is None without scenario-1 runs."""
     fig = new_figure()
     ax = fig.add_subplot()
     d = _runs(series, "walls")
     if d.empty:
         no_data(ax, "no scenario-1 runs")
-        return fig
+        return fig, ax, None, []
     labels = d["speed"].map(speed_label)
     order = [speed_label(v) for v in sorted(d["speed"].unique(), reverse=True)]
-    frame = _curve_frame(d, "wall_bottom_force", labels).rename(
-        columns={"wall_bottom_force": "F (N)"}
-    )
+    frame = _curve_frame(d, column, labels).rename(columns={column: name})
+    return fig, ax, frame, order
+
+
+def reaction_force_walls(series: pd.DataFrame, title: str | None = None):
+    """Fig 5: bottom-wall reaction force vs wall displacement, one curve per wall speed."""
+    fig, ax, frame, order = _walls_curves(series, "wall_bottom_force", "F (N)")
+    if frame is None:
+        return fig
     _lines(ax, frame, "F (N)", order)
     ax.set_xlabel("wall displacement u (mm)")
     ax.set_ylabel("reaction force on the bottom wall F (N)")
@@ -79,17 +86,9 @@ def reaction_force_walls(series: pd.DataFrame, title: str | None = None):
 
 def kinetic_energy(series: pd.DataFrame, title: str | None = None):
     """Fig 8: translational kinetic energy vs wall displacement, per wall speed (log axis)."""
-    fig = new_figure()
-    ax = fig.add_subplot()
-    d = _runs(series, "walls")
-    if d.empty:
-        no_data(ax, "no scenario-1 runs")
+    fig, ax, frame, order = _walls_curves(series, "kinetic_translational", "E (J)")
+    if frame is None:
         return fig
-    labels = d["speed"].map(speed_label)
-    order = [speed_label(v) for v in sorted(d["speed"].unique(), reverse=True)]
-    frame = _curve_frame(d, "kinetic_translational", labels).rename(
-        columns={"kinetic_translational": "E (J)"}
-    )
     frame = frame[frame["E (J)"] > 0]
     _lines(ax, frame, "E (J)", order)
     ax.set_yscale("log")
