@@ -771,6 +771,19 @@ class Simulation:
         self.last_record = record
         return record
 
+    def record_interval(self):
+        """Advance to the next record (or the next scheduled event: a stop or a snapshot),
+        record, apply the energy guard; returns the stage's stop reason, or None."""
+        every = self.scene["record"]["every_steps"]
+        n = every - (self.step % every)
+        event = self._steps_to_event()
+        if event is not None:
+            n = min(n, event)
+        self.advance(n)
+        record = self._record()
+        self._energy_guard()
+        return self._stage_finished(record)
+
     def start(self):
         """Prepare the first stage: neighbour list, forces, first record."""
         self._begin_stage(0)
@@ -781,7 +794,6 @@ class Simulation:
 
     def run(self, progress=None):
         """Run every stage to its stop condition (from wherever the state is)."""
-        every = self.scene["record"]["every_steps"]
         checkpoint_every = self.scene["checkpoint"]["every_steps"]
         last_checkpoint = self.step
         last_flush = wallclock.perf_counter()
@@ -793,14 +805,7 @@ class Simulation:
             if self.step > self.stage_start_step:  # resumed inside a stage
                 reason = self._stage_finished(self.last_record)
             while reason is None:
-                n = every - (self.step % every)
-                event = self._steps_to_event()
-                if event is not None:
-                    n = min(n, event)
-                self.advance(n)
-                record = self._record()
-                self._energy_guard()
-                reason = self._stage_finished(record)
+                reason = self.record_interval()
                 self.wall_seconds = wall_base + wallclock.perf_counter() - t0
                 if progress is not None:
                     progress(self)

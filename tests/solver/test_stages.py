@@ -88,16 +88,8 @@ def _membrane_stage(time=0.003):
 def _run_stage(sim):
     """Advance the current stage to its stop exactly as ``Simulation.run`` does; returns the
     stop reason."""
-    every = sim.scene["record"]["every_steps"]
     while True:
-        n = every - (sim.step % every)
-        event = sim._steps_to_event()
-        if event is not None:
-            n = min(n, event)
-        sim.advance(n)
-        record = sim._record()
-        sim._energy_guard()
-        reason = sim._stage_finished(record)
+        reason = sim.record_interval()
         if reason is not None:
             return reason
 
