@@ -27,6 +27,54 @@ def _flush(value):
     return value if abs(value) > TINY else 0.0
 
 
+# -- one degree of freedom: each step of each scheme is written once, here ----------------
+@njit(cache=True, inline="always", error_model="numpy")
+def _verlet_drift(position, velocity, acceleration, time_step):
+    """(x(t + dt), v(t + dt/2), v(t) + a dt) from x(t), v(t), a(t)."""
+    kick = 0.5 * time_step * acceleration
+    v_half = velocity + kick
+    return position + time_step * v_half, v_half, v_half + kick
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _verlet_kick(velocity, force, inverse_mass, time_step):
+    """(a(t + dt), v(t + dt)) from v(t + dt/2) and the new force."""
+    accel = _flush(force * inverse_mass)
+    return accel, _flush(velocity + 0.5 * time_step * accel)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gear_predict(r1, r2, r3, r4, r5):
+    """The Pascal-triangle extrapolation by one step: (r0 change, r1, r2, r3, r4); r5 stays."""
+    return (
+        r1 + r2 + r3 + r4 + r5,
+        r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4 + 5.0 * r5,
+        r2 + 3.0 * r3 + 6.0 * r4 + 10.0 * r5,
+        r3 + 4.0 * r4 + 10.0 * r5,
+        r4 + 5.0 * r5,
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gear_correct(r0, r1, r2, r3, r4, r5, accel_term, alpha0):
+    """r_k += alpha_k (dt^2/2 a - r2) on predicted values; ``accel_term`` = dt^2/2 a."""
+    delta = accel_term - r2
+    return (
+        r0 + alpha0 * delta,
+        _flush(r1 + GEAR_ALPHA[1] * delta),
+        _flush(r2 + delta),
+        _flush(r3 + GEAR_ALPHA[3] * delta),
+        _flush(r4 + GEAR_ALPHA[4] * delta),
+        _flush(r5 + GEAR_ALPHA[5] * delta),
+    )
+
+
+# -- whole passes ---------------------------------------------------------------------------
+# The passes are bound by memory traffic, not arithmetic: the time loop runs one step's
+# corrector and the next step's predictor as one pass (``*_correct_predict``) where nothing
+# has to happen in between, which reads and writes each array once instead of twice.
+
+
 @njit(cache=True, error_model="numpy")
 def verlet_predict(position, velocity, acceleration, eval_velocity, time_step):
     """Drift and half kick of velocity Verlet; arrays [n, 3] updated in place.
@@ -40,13 +88,8 @@ def verlet_predict(position, velocity, acceleration, eval_velocity, time_step):
     v = velocity.reshape(-1)
     a = acceleration.reshape(-1)
     e = eval_velocity.reshape(-1)
-    half = 0.5 * time_step
     for k in range(p.shape[0]):
-        kick = half * a[k]
-        v_half = v[k] + kick
-        p[k] += time_step * v_half
-        v[k] = v_half
-        e[k] = v_half + kick
+        p[k], v[k], e[k] = _verlet_drift(p[k], v[k], a[k], time_step)
 
 
 @njit(cache=True, error_model="numpy")
@@ -60,11 +103,27 @@ def verlet_correct(velocity, acceleration, force, inverse_mass, time_step):
     a = acceleration.reshape(-1)
     f = force.reshape(-1)
     w = inverse_mass.reshape(-1)
-    half = 0.5 * time_step
     for k in range(v.shape[0]):
-        accel = _flush(f[k] * w[k])
+        a[k], v[k] = _verlet_kick(v[k], f[k], w[k], time_step)
+
+
+@njit(cache=True, error_model="numpy")
+def verlet_correct_predict(
+    position, velocity, acceleration, eval_velocity, force, inverse_mass, time_step
+):
+    """:func:`verlet_correct` of this step, then :func:`verlet_predict` of the next, in one
+    pass (bitwise the same); ``force`` is zeroed for the next evaluation."""
+    p = position.reshape(-1)
+    v = velocity.reshape(-1)
+    a = acceleration.reshape(-1)
+    e = eval_velocity.reshape(-1)
+    f = force.reshape(-1)
+    w = inverse_mass.reshape(-1)
+    for k in range(p.shape[0]):
+        accel, velocity_k = _verlet_kick(v[k], f[k], w[k], time_step)
         a[k] = accel
-        v[k] = _flush(v[k] + half * accel)
+        p[k], v[k], e[k] = _verlet_drift(p[k], velocity_k, accel, time_step)
+        f[k] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -81,20 +140,12 @@ def gear_predict(gear, position, eval_velocity, step_velocity, time_step):
     s = step_velocity.reshape(-1)
     inv_dt = 1.0 / time_step
     for k in range(g.shape[1]):
-        r1 = g[1, k]
-        r2 = g[2, k]
-        r3 = g[3, k]
-        r4 = g[4, k]
-        r5 = g[5, k]
-        change = r1 + r2 + r3 + r4 + r5
-        new_r1 = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4 + 5.0 * r5
+        change, g[1, k], g[2, k], g[3, k], g[4, k] = _gear_predict(
+            g[1, k], g[2, k], g[3, k], g[4, k], g[5, k]
+        )
         g[0, k] += change
-        g[1, k] = new_r1
-        g[2, k] = r2 + 3.0 * r3 + 6.0 * r4 + 10.0 * r5
-        g[3, k] = r3 + 4.0 * r4 + 10.0 * r5
-        g[4, k] = r4 + 5.0 * r5
         p[k] = g[0, k]
-        e[k] = new_r1 * inv_dt
+        e[k] = g[1, k] * inv_dt
         s[k] = change * inv_dt
 
 
@@ -112,17 +163,39 @@ def gear_correct(gear, position, velocity, force, inverse_mass, time_step, alpha
     w = inverse_mass.reshape(-1)
     half_dt2 = 0.5 * time_step * time_step
     inv_dt = 1.0 / time_step
-    a1 = GEAR_ALPHA[1]
-    a3 = GEAR_ALPHA[3]
-    a4 = GEAR_ALPHA[4]
-    a5 = GEAR_ALPHA[5]
     for k in range(g.shape[1]):
-        delta = half_dt2 * f[k] * w[k] - g[2, k]
-        g[0, k] += alpha0 * delta
-        g[1, k] = _flush(g[1, k] + a1 * delta)
-        g[2, k] = _flush(g[2, k] + delta)
-        g[3, k] = _flush(g[3, k] + a3 * delta)
-        g[4, k] = _flush(g[4, k] + a4 * delta)
-        g[5, k] = _flush(g[5, k] + a5 * delta)
+        g[0, k], g[1, k], g[2, k], g[3, k], g[4, k], g[5, k] = _gear_correct(
+            g[0, k], g[1, k], g[2, k], g[3, k], g[4, k], g[5, k], half_dt2 * f[k] * w[k], alpha0
+        )
         p[k] = g[0, k]
         v[k] = g[1, k] * inv_dt
+
+
+@njit(cache=True, error_model="numpy")
+def gear_correct_predict(
+    gear, position, velocity, eval_velocity, step_velocity, force, inverse_mass, time_step,
+    alpha0,
+):  # fmt: skip
+    """:func:`gear_correct` of this step, then :func:`gear_predict` of the next, in one pass
+    (bitwise the same); ``force`` is zeroed for the next evaluation."""
+    g = gear.reshape(6, -1)
+    p = position.reshape(-1)
+    v = velocity.reshape(-1)
+    e = eval_velocity.reshape(-1)
+    s = step_velocity.reshape(-1)
+    f = force.reshape(-1)
+    w = inverse_mass.reshape(-1)
+    half_dt2 = 0.5 * time_step * time_step
+    inv_dt = 1.0 / time_step
+    for k in range(g.shape[1]):
+        r0, r1, r2, r3, r4, r5 = _gear_correct(
+            g[0, k], g[1, k], g[2, k], g[3, k], g[4, k], g[5, k], half_dt2 * f[k] * w[k], alpha0
+        )
+        v[k] = r1 * inv_dt
+        change, g[1, k], g[2, k], g[3, k], g[4, k] = _gear_predict(r1, r2, r3, r4, r5)
+        g[5, k] = r5
+        g[0, k] = r0 + change
+        p[k] = g[0, k]
+        e[k] = g[1, k] * inv_dt
+        s[k] = change * inv_dt
+        f[k] = 0.0

@@ -10,7 +10,14 @@ import numpy as np
 from numba import njit
 
 from .forces import pair_forces, wall_forces
-from .integrators import gear_correct, gear_predict, verlet_correct, verlet_predict
+from .integrators import (
+    gear_correct,
+    gear_correct_predict,
+    gear_predict,
+    verlet_correct,
+    verlet_correct_predict,
+    verlet_predict,
+)
 from .membrane import bond_forces, chain_end_reactions, constrain_chain_ends, pressure_forces
 from .state import BOTTOM, DONE, NONFINITE, OVERLAP, REBUILD, TOP, VERLET
 from .walls import move_walls, table_value, wall_work_end
@@ -43,12 +50,22 @@ def _walls_drifted(walls, reference, limit):
 
 @njit(cache=True, error_model="numpy")
 def evaluate_forces(
-    particles, neighbours, walls, membranes, material, control, pressure, step_velocity
+    particles,
+    neighbours,
+    walls,
+    membranes,
+    material,
+    control,
+    pressure,
+    step_velocity,
+    forces_zeroed=False,
 ):
     """Forces and torques on every particle at the current (predicted) state.
 
     ``step_velocity`` [n, 3]: mean velocity over the step (increments tangential springs and
     gives the work of applied forces; zeros for an evaluation without a step).
+    ``forces_zeroed``: ``particles.force`` is already zero (a fused corrector-predictor pass
+    cleared it), so it is not cleared again.
     Adds gravity, contacts, walls and, with membranes, bonds, pressure ``pressure`` [N/m] and
     the chain-end reactions. Returns (work done on the specimen by gravity, pressure and
     walls over this step [J] -- the walls' second trapezoidal half --, energy dissipated [J],
@@ -58,7 +75,8 @@ def evaluate_forces(
     position = particles.position
     force = particles.force
     mass = particles.mass
-    force.reshape(-1)[:] = 0.0
+    if not forces_zeroed:
+        force.reshape(-1)[:] = 0.0
     work = 0.0
     if control.has_gravity:
         gx = material.gravity_x
@@ -123,12 +141,17 @@ def advance(
     force = particles.force
     # Verlet's half-step velocity is the step's mean velocity; Gear keeps its own
     step_velocity = particles.velocity if verlet else particles.step_velocity
+    # the chain ends are put on their walls between the corrector and the next predictor, so
+    # with membranes the two stay apart
+    fuse = not control.has_membrane
+    predicted = False  # this step's predictor already ran, fused into the last corrector
     worst = 0.0
     for s in range(n_steps):
         stage_time = accumulators[TIME] + dt - control.stage_start_time
         pressure = table_value(stage_time, control.pressure_time, control.pressure_value)
+        zeroed = predicted
         if not (mid_step and s == 0):
-            if verlet:
+            if verlet and not predicted:
                 verlet_predict(
                     position,
                     particles.velocity,
@@ -136,7 +159,7 @@ def advance(
                     particles.eval_velocity,
                     dt,
                 )
-            else:
+            elif not predicted:
                 gear_predict(
                     particles.gear, position, particles.eval_velocity, particles.step_velocity, dt
                 )
@@ -164,11 +187,43 @@ def advance(
                 return worst
 
         work, lost, worst, culprit = evaluate_forces(
-            particles, neighbours, walls, membranes, material, control, pressure, step_velocity
+            particles,
+            neighbours,
+            walls,
+            membranes,
+            material,
+            control,
+            pressure,
+            step_velocity,
+            zeroed,
         )
-        if verlet:
+        stop = worst > control.max_overlap_fraction
+        predicted = fuse and not stop and s + 1 < n_steps
+        if verlet and predicted:
+            verlet_correct_predict(
+                position,
+                particles.velocity,
+                particles.acceleration,
+                particles.eval_velocity,
+                force,
+                particles.inverse_mass,
+                dt,
+            )
+        elif verlet:
             verlet_correct(
                 particles.velocity, particles.acceleration, force, particles.inverse_mass, dt
+            )
+        elif predicted:
+            gear_correct_predict(
+                particles.gear,
+                position,
+                particles.velocity,
+                particles.eval_velocity,
+                particles.step_velocity,
+                force,
+                particles.inverse_mass,
+                dt,
+                control.gear_alpha0,
             )
         else:
             gear_correct(
@@ -185,7 +240,7 @@ def advance(
         accumulators[WORK] += work
         accumulators[DISSIPATED] += lost
         accumulators[TIME] += dt
-        if worst > control.max_overlap_fraction:
+        if stop:
             status[CODE] = OVERLAP
             status[STEPS] = s + 1
             status[PARTICLE] = culprit
