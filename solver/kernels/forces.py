@@ -49,22 +49,16 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
     worst_particle = -1
     n = position.shape[0]
     for i in range(n):
-        # particle i's values stay in registers for its whole row; its force is summed
-        # locally and stored once
+        # only what the distance test needs is loaded for every row; the rest of particle
+        # i is loaded in the contact branch (fewer live registers, nothing loaded for rows
+        # without contacts), and force[i] is written only when i touches something
         xi = position[i, 0]
         yi = position[i, 1]
         ri = radius[i]
-        mi = mass[i]
-        vxi = velocity[i, 0]
-        vyi = velocity[i, 1]
-        wi = velocity[i, 2]
-        sxi = displacement[i, 0]
-        syi = displacement[i, 1]
-        swi = displacement[i, 2]
-        grain_i = kind[i] == 0
         fxi = 0.0
         fyi = 0.0
         ti = 0.0
+        touched = False
         for b in range(start[i], start[i + 1]):
             j = neighbour[b]
             dx = xi - position[j, 0]
@@ -73,10 +67,13 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             reach = ri + rj
             dist2 = dx * dx + dy * dy
             if dist2 >= reach * reach:
-                spring[b] = 0.0  # the contact opened (or never closed): history dropped
+                # apart (the contact opened or never closed): history dropped; writing
+                # unconditionally is cheaper than testing whether there is anything to drop
+                spring[b] = 0.0
                 normal_out[b] = 0.0
                 tangential_out[b] = 0.0
                 continue
+            touched = True
             dist = math.sqrt(dist2)
             overlap = reach - dist
             inv_dist = 1.0 / dist
@@ -86,17 +83,18 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             if overlap > worst * smaller:  # divide only for a new maximum
                 worst = overlap / smaller
                 worst_particle = i if ri <= rj else np.int64(j)
+            mi = mass[i]
             mj = mass[j]
             reduced = mi * mj / (mi + mj)
-            dvx = vxi - velocity[j, 0]
-            dvy = vyi - velocity[j, 1]
+            dvx = velocity[i, 0] - velocity[j, 0]
+            dvy = velocity[i, 1] - velocity[j, 1]
             vn = dvx * nx + dvy * ny
-            vt = -dvx * ny + dvy * nx - (ri * wi + rj * velocity[j, 2])
-            friction = friction_pp if grain_i and kind[j] == 0 else friction_pm
-            ddx = sxi - displacement[j, 0]
-            ddy = syi - displacement[j, 1]
+            vt = -dvx * ny + dvy * nx - (ri * velocity[i, 2] + rj * velocity[j, 2])
+            friction = friction_pp if kind[i] == 0 and kind[j] == 0 else friction_pm
+            ddx = displacement[i, 0] - displacement[j, 0]
+            ddy = displacement[i, 1] - displacement[j, 1]
             vn_step = ddx * nx + ddy * ny
-            vt_step = -ddx * ny + ddy * nx - (ri * swi + rj * displacement[j, 2])
+            vt_step = -ddx * ny + ddy * nx - (ri * displacement[i, 2] + rj * displacement[j, 2])
             fn, ft, new_spring, lost = contact_force(
                 overlap,
                 vn,
@@ -126,9 +124,10 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             force[j, 0] -= fx
             force[j, 1] -= fy
             force[j, 2] -= rj * ft
-        force[i, 0] += fxi
-        force[i, 1] += fyi
-        force[i, 2] += ti
+        if touched:
+            force[i, 0] += fxi
+            force[i, 1] += fyi
+            force[i, 2] += ti
     return dissipated, worst, worst_particle
 
 
