@@ -108,20 +108,18 @@ def verlet_correct(velocity, acceleration, force, inverse_mass, time_step):
 
 
 @njit(cache=True, error_model="numpy")
-def verlet_correct_predict(
-    position, velocity, acceleration, eval_velocity, force, inverse_mass, time_step
-):
+def verlet_correct_predict(position, velocity, eval_velocity, force, inverse_mass, time_step):
     """:func:`verlet_correct` of this step, then :func:`verlet_predict` of the next, in one
-    pass (bitwise the same); ``force`` is zeroed for the next evaluation."""
+    pass (bitwise the same); ``force`` is zeroed for the next evaluation. The acceleration
+    is used on the spot and not stored: only a separate predictor reads it, and the time
+    loop ends every call with :func:`verlet_correct`, which stores it."""
     p = position.reshape(-1)
     v = velocity.reshape(-1)
-    a = acceleration.reshape(-1)
     e = eval_velocity.reshape(-1)
     f = force.reshape(-1)
     w = inverse_mass.reshape(-1)
     for k in range(p.shape[0]):
         accel, velocity_k = _verlet_kick(v[k], f[k], w[k], time_step)
-        a[k] = accel
         p[k], v[k], e[k] = _verlet_drift(p[k], velocity_k, accel, time_step)
         f[k] = 0.0
 
@@ -173,14 +171,14 @@ def gear_correct(gear, position, velocity, force, inverse_mass, time_step, alpha
 
 @njit(cache=True, error_model="numpy")
 def gear_correct_predict(
-    gear, position, velocity, eval_velocity, step_velocity, force, inverse_mass, time_step,
-    alpha0,
-):  # fmt: skip
+    gear, position, eval_velocity, step_velocity, force, inverse_mass, time_step, alpha0
+):
     """:func:`gear_correct` of this step, then :func:`gear_predict` of the next, in one pass
-    (bitwise the same); ``force`` is zeroed for the next evaluation."""
+    (bitwise the same); ``force`` is zeroed for the next evaluation. The corrected velocity
+    is not stored: nothing in the step reads it, and the time loop ends every call with
+    :func:`gear_correct`, which stores it."""
     g = gear.reshape(6, -1)
     p = position.reshape(-1)
-    v = velocity.reshape(-1)
     e = eval_velocity.reshape(-1)
     s = step_velocity.reshape(-1)
     f = force.reshape(-1)
@@ -191,7 +189,6 @@ def gear_correct_predict(
         r0, r1, r2, r3, r4, r5 = _gear_correct(
             g[0, k], g[1, k], g[2, k], g[3, k], g[4, k], g[5, k], half_dt2 * f[k] * w[k], alpha0
         )
-        v[k] = r1 * inv_dt
         change, g[1, k], g[2, k], g[3, k], g[4, k] = _gear_predict(r1, r2, r3, r4, r5)
         g[5, k] = r5
         g[0, k] = r0 + change

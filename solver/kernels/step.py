@@ -203,7 +203,6 @@ def advance(
             verlet_correct_predict(
                 position,
                 particles.velocity,
-                particles.acceleration,
                 particles.eval_velocity,
                 force,
                 particles.inverse_mass,
@@ -217,7 +216,6 @@ def advance(
             gear_correct_predict(
                 particles.gear,
                 position,
-                particles.velocity,
                 particles.eval_velocity,
                 particles.step_velocity,
                 force,
