@@ -350,6 +350,52 @@ def make_record(name, warm, steps, seconds, rebuilds, cpu, extra=None, load_befo
     return record
 
 
+def minimal_record(warm, steps, repeats):
+    """The record of the calibration kernel (``solver/bench_minimal.py``) run from the warm
+    Verlet reference state over the same steps, best of ``repeats``."""
+    from .bench_minimal import MinimalRun
+
+    base = MinimalRun(warm, WALL_SPEED)
+    base.advance(1)  # compile or load the JIT code
+    base = MinimalRun(warm, WALL_SPEED)
+    seconds, cpu = [], []
+    for _ in range(repeats):
+        run = copy.deepcopy(base)
+        c0 = time.thread_time()
+        t0 = time.perf_counter()
+        run.advance(steps)
+        seconds.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    run = copy.deepcopy(base)
+    counts = [run.contacts()]
+    marks = np.linspace(0, steps, CONTACT_SAMPLES + 1).round().astype(int)
+    for a, b in zip(marks[:-1], marks[1:], strict=True):
+        run.advance(int(b - a))
+        counts.append(run.contacts())
+    best = min(seconds)
+    n = int(warm.n)
+    contacts = float(np.mean(counts))
+    return {
+        "name": "minimal-kernel",
+        "integrator": "verlet",
+        "particles": n,
+        "steps": int(steps),
+        "us_per_step": best / steps * 1e6,
+        "us_per_step_median": statistics.median(seconds) / steps * 1e6,
+        "us_per_step_all": [t / steps * 1e6 for t in seconds],
+        "cpu_us_per_step": min(cpu) / steps * 1e6,
+        "particle_steps_per_second": n * steps / best,
+        "ns_per_particle_step": best / steps / n * 1e9,
+        "contacts_per_step": contacts,
+        "neighbour_pairs_per_step": float(base.neighbour.shape[0]),
+        "ns_per_contact": best / steps / contacts * 1e9 if contacts > 0 else None,
+        "rebuilds_per_repeat": int(run.rebuilds),
+        "compile_seconds_cold": None,
+        "compile_seconds_cached": None,
+        "note": "calibration only: solver/bench_minimal.py, from the warm verlet state",
+    }
+
+
 # -- compile time ---------------------------------------------------------------------------
 _PROBE = (
     "import sys, time, json\n"
@@ -488,6 +534,10 @@ def run_benchmark(args, log):
             record = make_record(name, sim, args.steps, *timed[name], extra, load_before)
             records.append(record)
             log(format_record(record))
+        if "verlet" in warm and not args.no_calibration:
+            log("calibration: the minimal kernel of solver/bench_minimal.py on the same run ...")
+            records.append(minimal_record(warm["verlet"][0], args.steps, args.repeats))
+            log(format_record(records[-1]))
         by_name = {rec["name"]: rec for rec in records}
         if "verlet" in by_name:
             v = by_name["verlet"]
@@ -607,6 +657,13 @@ def summary_lines(records):
             f"target Gear-5 <= 1.4 x Verlet: {g['ratio_to_verlet_per_step']:.2f} x, "
             f"{verdict(g['target_met'])}"
         )
+    if "minimal-kernel" in by_name and "verlet" in by_name:
+        m = by_name["minimal-kernel"]
+        ratio = by_name["verlet"]["us_per_step"] / m["us_per_step"]
+        lines.append(
+            f"calibration: the minimal kernel takes {m['us_per_step']:.2f} us/step on the same "
+            f"run; biaxdem's Verlet step is {ratio:.2f} x that"
+        )
     if "verlet-dense" in by_name and by_name["verlet-dense"]["ns_per_contact"] is not None:
         d = by_name["verlet-dense"]
         lines.append(
@@ -682,25 +739,39 @@ def _profile_loops():
         for _ in range(reps):
             evaluate_forces(p, nb, walls, membranes, material, control, pressure, sv)
 
+    # the loops use what the kernels return: a loop that dropped it would let the compiler
+    # drop the dissipation and overlap bookkeeping inside the (inlined) kernel as well
     @njit
     def pair_forces_loop(reps, p, nb, material, dt, sv):
+        total = 0.0
+        for _ in range(reps):
+            lost, worst, _ = pair_forces(p, nb, material, dt, sv)
+            total += lost + worst
+        return total
+
+    @njit
+    def pair_forces_unused_loop(reps, p, nb, material, dt, sv):
         for _ in range(reps):
             pair_forces(p, nb, material, dt, sv)
 
     @njit
     def wall_forces_loop(reps, p, walls, nb, material, dt, sv):
+        total = 0.0
         for _ in range(reps):
-            wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
-            wall_work_end(walls, dt)
+            lost, worst, _ = wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
+            total += lost + worst + wall_work_end(walls, dt)
+        return total
 
     @njit
     def composed_forces_loop(reps, p, walls, nb, material, dt, sv):
         # the work of evaluate_forces for these scenes, called from a small loop
+        total = 0.0
         for _ in range(reps):
             p.force.reshape(-1)[:] = 0.0
-            pair_forces(p, nb, material, dt, sv)
-            wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
-            wall_work_end(walls, dt)
+            lost, worst, _ = pair_forces(p, nb, material, dt, sv)
+            lost_w, worst_w, _ = wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
+            total += lost + lost_w + max(worst, worst_w) + wall_work_end(walls, dt)
+        return total
 
     @njit
     def zero_forces_loop(reps, p):
@@ -762,6 +833,7 @@ def _profile_loops():
         "wall_forces": wall_forces_loop,
         "zero_forces": zero_forces_loop,
         "composed_forces": composed_forces_loop,
+        "pair_forces_unused": pair_forces_unused_loop,
         "normal_serial": normal_serial,
         "normal_parallel": normal_parallel,
     }
@@ -870,6 +942,12 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
             lambda s: (s.particles, s.walls, s.neighbours, s.material, dt, s.particles.velocity)
         )(fresh()),
     )
+    unused = per_call(
+        "pair_forces_unused",
+        lambda: (lambda s: (s.particles, s.neighbours, s.material, dt, s.particles.velocity))(
+            fresh()
+        ),
+    )
     add("evaluate_forces (total of the next three)", evaluate, 1.0, "", summed=False)
     add("  pair_forces", pair)
     add("  wall_forces + wall_work_end", wall)
@@ -904,6 +982,7 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
     )
     extra = {
         "composed_forces_us": composed,
+        "pair_forces_results_unused_us": unused,
         "evaluate_forces_us": evaluate,
         "pair_forces_frictionless_us": frictionless,
         "pair_forces_us": pair,
@@ -1069,6 +1148,10 @@ def format_profile(state):
         f"{state['evaluate_forces_us']:.2f} us)"
     )
     lines.append(
+        f"  pair_forces with its results unused (the compiler then drops the dissipation and "
+        f"overlap bookkeeping): {state['pair_forces_results_unused_us']:.2f} us"
+    )
+    lines.append(
         f"  pair_forces with mu = 0: {state['pair_forces_frictionless_us']:.2f} us "
         f"(mu = 0.5: {state['pair_forces_us']:.2f} us)"
     )
@@ -1168,6 +1251,11 @@ def build_parser():
     )
     parser.add_argument(
         "--skip-compile", action="store_true", help="do not time the JIT compile (subprocesses)"
+    )
+    parser.add_argument(
+        "--no-calibration",
+        action="store_true",
+        help="do not time the minimal calibration kernel (solver/bench_minimal.py) next to verlet",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument(

@@ -79,12 +79,13 @@ def test_bench_json_smoke():
         "--dense-displacement", "1e-4", "--skip-compile", "--json",
     )  # fmt: skip
     names = [rec["name"] for rec in records]
-    assert names == [*bench.CONFIGS, "verlet-N10000"]
+    assert names == [*bench.CONFIGS, "minimal-kernel", "verlet-N10000"]
     assert "generated specimen" in log
     for rec in records:
         for key in bench.KEYS:
             assert key in rec, (rec["name"], key)
         assert rec["particles"] == (10_000 if rec["name"] == "verlet-N10000" else 2658)
+        assert rec["integrator"] in ("verlet", "gear5")
         assert rec["steps"] == 50
         for key in NUMBERS:
             assert math.isfinite(rec[key]) and rec[key] > 0, (rec["name"], key)
@@ -102,7 +103,7 @@ def test_bench_json_smoke():
 def test_bench_compile_time_in_fresh_interpreters():
     records, _ = _run(
         "--configs", "verlet", "--sizes", "none", "--steps", "20", "--warmup", "10",
-        "--repeats", "1", "--json",
+        "--repeats", "1", "--no-calibration", "--json",
     )  # fmt: skip
     (rec,) = records
     assert rec["compile_seconds_cold"] > 0 and rec["compile_seconds_cached"] > 0
