@@ -697,7 +697,14 @@ def _profile_loops():
     from numba import njit, prange
 
     from .kernels.forces import pair_forces, wall_forces
-    from .kernels.integrators import gear_correct, gear_predict, verlet_correct, verlet_predict
+    from .kernels.integrators import (
+        gear_correct,
+        gear_correct_predict,
+        gear_predict,
+        verlet_correct,
+        verlet_correct_predict,
+        verlet_predict,
+    )
     from .kernels.step import _drift_check, _walls_drifted, evaluate_forces
     from .kernels.walls import move_walls, wall_work_end
 
@@ -710,6 +717,21 @@ def _profile_loops():
     def verlet_correct_loop(reps, p, dt):
         for _ in range(reps):
             verlet_correct(p.velocity, p.acceleration, p.force, p.inverse_mass, dt)
+
+    @njit
+    def verlet_correct_predict_loop(reps, p, dt):
+        for _ in range(reps):
+            verlet_correct_predict(
+                p.position, p.velocity, p.eval_velocity, p.force, p.inverse_mass, dt
+            )
+
+    @njit
+    def gear_correct_predict_loop(reps, p, dt, alpha0):
+        for _ in range(reps):
+            gear_correct_predict(
+                p.gear, p.position, p.eval_velocity, p.step_velocity, p.force, p.inverse_mass,
+                dt, alpha0,
+            )  # fmt: skip
 
     @njit
     def gear_predict_loop(reps, p, dt):
@@ -737,7 +759,8 @@ def _profile_loops():
     @njit
     def evaluate_forces_loop(reps, p, nb, walls, membranes, material, control, pressure, sv):
         for _ in range(reps):
-            evaluate_forces(p, nb, walls, membranes, material, control, pressure, sv)
+            # as in the step: the fused corrector-predictor pass has zeroed the forces
+            evaluate_forces(p, nb, walls, membranes, material, control, pressure, sv, True)
 
     # the loops use what the kernels return: a loop that dropped it would let the compiler
     # drop the dissipation and overlap bookkeeping inside the (inlined) kernel as well
@@ -758,7 +781,9 @@ def _profile_loops():
     def wall_forces_loop(reps, p, walls, nb, material, dt, sv):
         total = 0.0
         for _ in range(reps):
-            lost, worst, _ = wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
+            lost, worst, _ = wall_forces(
+                p, walls, nb.wall_candidate, nb.wall_candidate_start, material, dt, sv
+            )
             total += lost + worst + wall_work_end(walls, dt)
         return total
 
@@ -769,7 +794,9 @@ def _profile_loops():
         for _ in range(reps):
             p.force.reshape(-1)[:] = 0.0
             lost, worst, _ = pair_forces(p, nb, material, dt, sv)
-            lost_w, worst_w, _ = wall_forces(p, walls, nb.wall_candidate, material, dt, sv)
+            lost_w, worst_w, _ = wall_forces(
+                p, walls, nb.wall_candidate, nb.wall_candidate_start, material, dt, sv
+            )
             total += lost + lost_w + max(worst, worst_w) + wall_work_end(walls, dt)
         return total
 
@@ -823,6 +850,8 @@ def _profile_loops():
         "drift_serial": drift_serial,
         "drift_parallel": drift_parallel,
         "verlet_predict": verlet_predict_loop,
+        "verlet_correct_predict": verlet_correct_predict_loop,
+        "gear_correct_predict": gear_correct_predict_loop,
         "verlet_correct": verlet_correct_loop,
         "gear_predict": gear_predict_loop,
         "gear_correct": gear_correct_loop,
@@ -884,8 +913,17 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         return 1e6 * _best_per_call(loops[name], make, reps)
 
     add(
-        "verlet_predict",
+        "verlet_correct_predict (corrector + next predictor)",
+        per_call("verlet_correct_predict", lambda: (fresh().particles, dt)),
+        1.0,
+        "one pass, as in every step but the last of an advance call",
+    )
+    add(
+        "  for comparison: verlet_predict",
         per_call("verlet_predict", lambda: (fresh().particles, dt)),
+        1.0,
+        "the separate passes: first and last step of an advance call",
+        summed=False,
     )
     add(
         "move_walls",
@@ -951,8 +989,9 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
     add("evaluate_forces (total of the next three)", evaluate, 1.0, "", summed=False)
     add("  pair_forces", pair)
     add("  wall_forces + wall_work_end", wall)
-    add("  force zeroing and the rest of evaluate_forces", max(evaluate - pair - wall, 0.0), 1.0,
-        f"evaluate_forces - pair - wall; zeroing alone {zero:.2f} us")  # fmt: skip
+    add("  the rest of evaluate_forces", max(evaluate - pair - wall, 0.0), 1.0,
+        f"evaluate_forces - pair - wall; a zeroing pass (now in the fused corrector) would "
+        f"cost {zero:.2f} us")  # fmt: skip
     frictionless = per_call(
         "pair_forces",
         lambda: (
@@ -965,7 +1004,11 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
             )
         )(fresh()),
     )
-    add("verlet_correct", per_call("verlet_correct", lambda: (fresh().particles, dt)))
+    add(
+        "  for comparison: verlet_correct",
+        per_call("verlet_correct", lambda: (fresh().particles, dt)),
+        summed=False,
+    )
     rebuild_s = _rebuild_seconds(sim)
     add(
         "neighbour rebuild (run._rebuild)",
@@ -994,6 +1037,14 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         )
         extra["gear_correct_us"] = per_call(
             "gear_correct",
+            lambda: (
+                copy.deepcopy(gear_sim).particles,
+                dt,
+                float(gear_sim.scene["integrator"]["alpha0"]),
+            ),
+        )
+        extra["gear_correct_predict_us"] = per_call(
+            "gear_correct_predict",
             lambda: (
                 copy.deepcopy(gear_sim).particles,
                 dt,
@@ -1157,8 +1208,9 @@ def format_profile(state):
     )
     if "gear_predict_us" in state:
         lines.append(
-            f"  gear_predict {state['gear_predict_us']:.2f} us, gear_correct "
-            f"{state['gear_correct_us']:.2f} us; gear5 step {state['gear5_us_per_step']:.2f} us"
+            f"  gear_correct_predict {state['gear_correct_predict_us']:.2f} us (separately: "
+            f"gear_predict {state['gear_predict_us']:.2f} us, gear_correct "
+            f"{state['gear_correct_us']:.2f} us); gear5 step {state['gear5_us_per_step']:.2f} us"
         )
     t = state["threads"]
     for part, label in (("pair", "normal-force pass of the pair loop"), ("particle", "drift")):

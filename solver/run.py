@@ -277,7 +277,7 @@ class Simulation:
         start, neighbour, spring = build_neighbour_list(
             p.position[:, :2], p.radius, p.kind, self.skin, *old
         )
-        candidates = build_wall_candidates(
+        candidates, candidate_start = build_wall_candidates(
             p.position[:, :2], p.radius, self.walls.position, self.walls.active, self.skin
         )
         # the last forces travel with their pairs: the tangential one enters the next step's
@@ -299,6 +299,7 @@ class Simulation:
             np.ascontiguousarray(forces[:, 0]),
             np.ascontiguousarray(forces[:, 1]),
             candidates,
+            candidate_start,
             self.walls.position.copy(),
         )
         p.reference_position[:, :] = p.position[:, :2]

@@ -132,10 +132,11 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
 
 
 @njit(cache=True, error_model="numpy")
-def wall_forces(particles, walls, candidates, material, time_step, step_velocity):
+def wall_forces(particles, walls, candidates, candidate_start, material, time_step, step_velocity):
     """Add the forces of all particle-wall contacts (walls: infinite radius and mass).
 
-    Only the ``candidates`` (particles near a wall at the last list build) are checked.
+    Only each wall's ``candidates`` (``candidates[candidate_start[w]:candidate_start[w+1]]``:
+    the particles near it at the last list build) are checked.
     Fills ``walls.force`` (normal force the specimen exerts on each wall, N),
     ``walls.tangential_force`` and ``walls.contacts``. Returns (dissipated J, max ratio, i).
     """
@@ -164,7 +165,7 @@ def wall_forces(particles, walls, candidates, material, time_step, step_velocity
         ny = WALL_NORMAL_Y[w]
         line = walls.position[w]
         wall_speed = walls.inward_velocity[w]
-        for i in candidates:
+        for i in candidates[candidate_start[w] : candidate_start[w + 1]]:
             ri = radius[i]
             gap = (position[i, 0] - line) * nx + (position[i, 1] - line) * ny
             # for the left/bottom walls gap = x - line, for right/top walls line - x

@@ -190,31 +190,40 @@ def all_pairs_in_reach(position, radius, kind, skin):
 
 @njit(cache=True, error_model="numpy")
 def build_wall_candidates(position, radius, wall_position, wall_active, skin):
-    """Particles whose surface is within ``skin`` [m] of an active wall, ascending.
+    """The particles whose surface is within ``skin`` [m] of each active wall.
 
     position [n, 2] m, radius [n] m, wall_position [4] (left, right, bottom, top line), m.
+    Returns ``(candidates, start)``: the candidates of wall w are
+    ``candidates[start[w]:start[w + 1]]`` (uint64, ascending; none for an inactive wall).
     Valid while no particle and no wall has moved more than skin / 2 since the build.
     """
     n = position.shape[0]
-    keep = np.zeros(n, dtype=np.bool_)
-    count = 0
-    for i in range(n):
-        x = position[i, 0]
-        y = position[i, 1]
-        reach = radius[i] + skin
-        near = (
-            (wall_active[0] == 1 and x - wall_position[0] < reach)
-            or (wall_active[1] == 1 and wall_position[1] - x < reach)
-            or (wall_active[2] == 1 and y - wall_position[2] < reach)
-            or (wall_active[3] == 1 and wall_position[3] - y < reach)
-        )
-        if near:
-            keep[i] = True
-            count += 1
-    out = np.empty(count, dtype=np.uint64)
-    k = 0
-    for i in range(n):
-        if keep[i]:
-            out[k] = i
-            k += 1
-    return out
+    start = np.zeros(5, dtype=np.int64)
+    for w in range(4):
+        count = 0
+        if wall_active[w] == 1:
+            for i in range(n):
+                count += _near_wall(position, radius, wall_position, skin, w, i)
+        start[w + 1] = start[w] + count
+    out = np.empty(start[4], dtype=np.uint64)
+    for w in range(4):
+        k = start[w]
+        if wall_active[w] == 1:
+            for i in range(n):
+                if _near_wall(position, radius, wall_position, skin, w, i):
+                    out[k] = i
+                    k += 1
+    return out, start
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _near_wall(position, radius, wall_position, skin, w, i):
+    if w == 0:
+        gap = position[i, 0] - wall_position[0]
+    elif w == 1:
+        gap = wall_position[1] - position[i, 0]
+    elif w == 2:
+        gap = position[i, 1] - wall_position[2]
+    else:
+        gap = wall_position[3] - position[i, 1]
+    return gap < radius[i] + skin

@@ -34,7 +34,8 @@ Neighbours = namedtuple(
         "spring",  # [p] tangential spring elongation, m
         "normal_force",  # [p] last normal force, N (0 when not in contact)
         "tangential_force",  # [p] last tangential force, N
-        "wall_candidate",  # [m] particles within the skin of an active wall at the build
+        "wall_candidate",  # [m] per wall, the particles within its skin at the build
+        "wall_candidate_start",  # [5] wall w's candidates: wall_candidate[start[w]:start[w+1]]
         "wall_reference",  # [4] wall positions at the build, m
     ],
 )

@@ -87,7 +87,13 @@ def evaluate_forces(
             work += dt * mass[i] * (gx * step_velocity[i, 0] + gy * step_velocity[i, 1])
     lost, worst, culprit = pair_forces(particles, neighbours, material, dt, step_velocity)
     lost_wall, worst_wall, culprit_wall = wall_forces(
-        particles, walls, neighbours.wall_candidate, material, dt, step_velocity
+        particles,
+        walls,
+        neighbours.wall_candidate,
+        neighbours.wall_candidate_start,
+        material,
+        dt,
+        step_velocity,
     )
     lost += lost_wall
     if worst_wall > worst:

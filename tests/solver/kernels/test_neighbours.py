@@ -119,7 +119,7 @@ def test_wall_candidates_are_the_disks_within_the_skin_of_an_active_wall():
     skin = 1e-4
     for active in ([1, 1, 1, 1], [0, 0, 1, 1], [1, 0, 0, 0]):
         active = np.array(active, np.int64)
-        got = build_wall_candidates(position, radius, walls, active, skin).astype(np.int64)
+        candidates, start = build_wall_candidates(position, radius, walls, active, skin)
         gaps = np.stack(
             [
                 position[:, 0] - walls[0],
@@ -129,8 +129,11 @@ def test_wall_candidates_are_the_disks_within_the_skin_of_an_active_wall():
             ],
             axis=1,
         )
-        near = ((gaps < (radius + skin)[:, None]) & (active[None, :] == 1)).any(axis=1)
-        np.testing.assert_array_equal(got, np.flatnonzero(near))
+        near = (gaps < (radius + skin)[:, None]) & (active[None, :] == 1)
+        assert start[0] == 0 and start[4] == candidates.size
+        for w in range(4):
+            got = candidates[start[w] : start[w + 1]].astype(np.int64)
+            np.testing.assert_array_equal(got, np.flatnonzero(near[:, w]))
 
 
 @pytest.fixture(scope="module", params=["verlet", "gear5"])
