@@ -33,6 +33,7 @@ DENSE_SPEED = 0.5  # m/s, inward, to prepare the dense packing
 DENSE_DISPLACEMENT = 3.0e-3  # m, per wall
 DEFAULT_STEPS = 20_000
 DEFAULT_WARMUP = 300
+DEFAULT_START_STEPS = 500
 DEFAULT_REPEATS = 3
 DEFAULT_SIZES = "1e4,1e5,1e6"
 CONTACT_SAMPLES = 10
@@ -350,22 +351,28 @@ def make_record(name, warm, steps, seconds, rebuilds, cpu, extra=None, load_befo
     return record
 
 
-def minimal_record(warm, steps, repeats):
+def minimal_record(warm, steps, repeats, start_steps=0):
     """The record of the calibration kernel (``solver/bench_minimal.py``) run from the warm
-    Verlet reference state over the same steps, best of ``repeats``."""
+    Verlet reference state over the same steps (and the first ``start_steps``), best of
+    ``repeats``."""
     from .bench_minimal import MinimalRun
 
     base = MinimalRun(warm, WALL_SPEED)
     base.advance(1)  # compile or load the JIT code
     base = MinimalRun(warm, WALL_SPEED)
-    seconds, cpu = [], []
-    for _ in range(repeats):
-        run = copy.deepcopy(base)
-        c0 = time.thread_time()
-        t0 = time.perf_counter()
-        run.advance(steps)
-        seconds.append(time.perf_counter() - t0)
-        cpu.append(time.thread_time() - c0)
+
+    def timed(n):
+        seconds, cpu = [], []
+        for _ in range(repeats):
+            run = copy.deepcopy(base)
+            c0 = time.thread_time()
+            t0 = time.perf_counter()
+            run.advance(n)
+            seconds.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+        return seconds, cpu
+
+    seconds, cpu = timed(steps)
     run = copy.deepcopy(base)
     counts = [run.contacts()]
     marks = np.linspace(0, steps, CONTACT_SAMPLES + 1).round().astype(int)
@@ -375,7 +382,7 @@ def minimal_record(warm, steps, repeats):
     best = min(seconds)
     n = int(warm.n)
     contacts = float(np.mean(counts))
-    return {
+    record = {
         "name": "minimal-kernel",
         "integrator": "verlet",
         "particles": n,
@@ -394,6 +401,10 @@ def minimal_record(warm, steps, repeats):
         "compile_seconds_cached": None,
         "note": "calibration only: solver/bench_minimal.py, from the warm verlet state",
     }
+    if start_steps:
+        record["start_steps"] = int(start_steps)
+        record["us_per_step_start"] = min(timed(start_steps)[0]) / start_steps * 1e6
+    return record
 
 
 # -- compile time ---------------------------------------------------------------------------
@@ -530,19 +541,37 @@ def run_benchmark(args, log):
         timed = time_interleaved(
             {name: (sim, args.steps) for name, (sim, _) in warm.items()}, args.repeats
         )
+        # the loose configurations also over the first steps of the window, before the
+        # contacts that the walls set off have built up (the loose starting state itself)
+        loose = [name for name in warm if not CONFIGS[name][2]]
+        start = {}
+        if args.start_steps and loose:
+            log(f"timing {', '.join(loose)} over the first {args.start_steps} steps ...")
+            start = time_interleaved(
+                {name: (warm[name][0], args.start_steps) for name in loose}, args.repeats
+            )
         for name, (sim, extra) in warm.items():
             record = make_record(name, sim, args.steps, *timed[name], extra, load_before)
+            if name in start:
+                record["start_steps"] = int(args.start_steps)
+                record["us_per_step_start"] = min(start[name][0]) / args.start_steps * 1e6
             records.append(record)
             log(format_record(record))
         if "verlet" in warm and not args.no_calibration:
             log("calibration: the minimal kernel of solver/bench_minimal.py on the same run ...")
-            records.append(minimal_record(warm["verlet"][0], args.steps, args.repeats))
+            records.append(
+                minimal_record(warm["verlet"][0], args.steps, args.repeats, args.start_steps)
+            )
             log(format_record(records[-1]))
         by_name = {rec["name"]: rec for rec in records}
         if "verlet" in by_name:
             v = by_name["verlet"]
             v["target_us_per_step"] = TARGETS["verlet_us_per_step"]
             v["target_met"] = bool(v["us_per_step"] <= TARGETS["verlet_us_per_step"])
+            if "us_per_step_start" in v:
+                v["target_met_start"] = bool(
+                    v["us_per_step_start"] <= TARGETS["verlet_us_per_step"]
+                )
             for other in records:
                 if other is not v:
                     other["ratio_to_verlet_per_step"] = other["us_per_step"] / v["us_per_step"]
@@ -552,6 +581,8 @@ def run_benchmark(args, log):
                 g["target_met"] = bool(
                     g["ratio_to_verlet_per_step"] <= TARGETS["gear5_over_verlet"]
                 )
+                if "us_per_step_start" in g and "us_per_step_start" in v:
+                    g["ratio_to_verlet_start"] = g["us_per_step_start"] / v["us_per_step_start"]
         if "verlet-dense" in by_name:
             d = by_name["verlet-dense"]
             d["target_ns_per_contact"] = TARGETS["dense_ns_per_contact"]
@@ -647,23 +678,40 @@ def summary_lines(records):
 
     if "verlet" in by_name:
         v = by_name["verlet"]
+        if "us_per_step_start" in v:
+            lines.append(
+                f"target Verlet <= 30 us/step in the loose starting state (first "
+                f"{v['start_steps']} steps): {v['us_per_step_start']:.2f} us/step, "
+                f"{verdict(v['target_met_start'])}"
+            )
         lines.append(
-            f"target Verlet <= 30 us/step (loose reference): {v['us_per_step']:.2f} us/step, "
-            f"{verdict(v['target_met'])}"
+            f"target Verlet <= 30 us/step over the whole window ({v['steps']} steps, the "
+            f"contacts build up): {v['us_per_step']:.2f} us/step, {verdict(v['target_met'])}"
         )
     if "gear5" in by_name and "ratio_to_verlet_per_step" in by_name["gear5"]:
         g = by_name["gear5"]
         lines.append(
             f"target Gear-5 <= 1.4 x Verlet: {g['ratio_to_verlet_per_step']:.2f} x, "
             f"{verdict(g['target_met'])}"
+            + (
+                f" (first {g['start_steps']} steps: {g['ratio_to_verlet_start']:.2f} x)"
+                if "ratio_to_verlet_start" in g
+                else ""
+            )
         )
     if "minimal-kernel" in by_name and "verlet" in by_name:
         m = by_name["minimal-kernel"]
-        ratio = by_name["verlet"]["us_per_step"] / m["us_per_step"]
-        lines.append(
-            f"calibration: the minimal kernel takes {m['us_per_step']:.2f} us/step on the same "
-            f"run; biaxdem's Verlet step is {ratio:.2f} x that"
+        v = by_name["verlet"]
+        text = (
+            f"calibration: the minimal kernel takes {m['us_per_step']:.2f} us/step over the "
+            f"window; biaxdem's Verlet step is {v['us_per_step'] / m['us_per_step']:.2f} x that"
         )
+        if "us_per_step_start" in m and "us_per_step_start" in v:
+            text += (
+                f" (first {m['start_steps']} steps: {m['us_per_step_start']:.2f} us/step, "
+                f"{v['us_per_step_start'] / m['us_per_step_start']:.2f} x)"
+            )
+        lines.append(text)
     if "verlet-dense" in by_name and by_name["verlet-dense"]["ns_per_contact"] is not None:
         d = by_name["verlet-dense"]
         lines.append(
@@ -1305,6 +1353,13 @@ def build_parser():
         "--skip-compile", action="store_true", help="do not time the JIT compile (subprocesses)"
     )
     parser.add_argument(
+        "--start-steps",
+        type=int,
+        default=DEFAULT_START_STEPS,
+        help="also time the loose configurations over this many first steps of the window, "
+        "the loose starting state before the contacts build up (0: no; at most --steps)",
+    )
+    parser.add_argument(
         "--no-calibration",
         action="store_true",
         help="do not time the minimal calibration kernel (solver/bench_minimal.py) next to verlet",
@@ -1331,6 +1386,9 @@ def main(argv=None):
     unknown = [c for c in args.configs if c not in CONFIGS]
     if unknown:
         parser.error(f"--configs: unknown {unknown}; choose from {', '.join(CONFIGS)}")
+    if args.start_steps < 0:
+        parser.error("--start-steps must not be negative")
+    args.start_steps = min(args.start_steps, args.steps)
     for name in ("steps", "warmup", "repeats", "reps"):
         if getattr(args, name) < (0 if name == "warmup" else 1):
             parser.error(f"--{name} must be positive")

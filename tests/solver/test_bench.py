@@ -97,6 +97,9 @@ def test_bench_json_smoke():
     assert by_name["verlet-dense"]["contacts_per_step"] > 0
     assert by_name["verlet-dense"]["ns_per_contact"] > 0
     assert by_name["verlet-N10000"]["cost_ratio_to_2658"] > 0
+    for name in ("verlet", "gear5", "verlet-frictionless-walls-only", "minimal-kernel"):
+        assert by_name[name]["start_steps"] == 50 and by_name[name]["us_per_step_start"] > 0
+    assert "us_per_step_start" not in by_name["verlet-dense"]
 
 
 @pytest.mark.slow
