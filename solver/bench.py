@@ -1083,22 +1083,11 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         extra["gear_predict_us"] = per_call(
             "gear_predict", lambda: (copy.deepcopy(gear_sim).particles, dt)
         )
-        extra["gear_correct_us"] = per_call(
-            "gear_correct",
-            lambda: (
-                copy.deepcopy(gear_sim).particles,
-                dt,
-                float(gear_sim.scene["integrator"]["alpha0"]),
-            ),
-        )
-        extra["gear_correct_predict_us"] = per_call(
-            "gear_correct_predict",
-            lambda: (
-                copy.deepcopy(gear_sim).particles,
-                dt,
-                float(gear_sim.scene["integrator"]["alpha0"]),
-            ),
-        )
+        alpha0 = float(gear_sim.scene["integrator"]["alpha0"])
+        for name in ("gear_correct", "gear_correct_predict"):
+            extra[f"{name}_us"] = per_call(
+                name, lambda: (copy.deepcopy(gear_sim).particles, dt, alpha0)
+            )
     return rows, extra
 
 
