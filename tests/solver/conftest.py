@@ -1,8 +1,7 @@
 """Shared fixture of the solver tests: ``dem``, a kit that builds scene dicts in code.
 
-A fixture rather than an importable helper module: the test directories are not packages,
-so a helper would need sys.path tricks (and ``tests/`` itself must not go on sys.path, where
-``tests/solver`` would shadow the ``solver`` package).
+A fixture, so that the tests in ``kernels/`` reach it too; the paper's material comes from
+``scene_parts.py``, which the stage and membrane tests import.
 """
 
 from __future__ import annotations
@@ -13,16 +12,7 @@ import types
 
 import numpy as np
 import pytest
-
-# the paper's material (STUDY section 1), SI
-PAPER = {
-    "density": 2600.0,
-    "thickness": 1.0,
-    "normal_stiffness": 1.5e6,
-    "tangential_stiffness": 1.0e6,
-    "normal_damping": 500.0,
-    "tangential_damping": 500.0,
-}
+from scene_parts import PAPER
 
 # walls far away from everything: a box that plays no part in the test
 FAR_BOX = {"left": -1.0, "right": 1.0, "bottom": -1.0, "top": 1.0}

@@ -15,34 +15,15 @@ import math
 
 import numpy as np
 import pytest
+from scene_parts import MATERIAL, membrane, membrane_stage, servo, walls_stage
 
 from pipeline.checks import chain_margins
 from solver.run import Simulation
 from solver.specimen import generate_specimen
 
 R_MIN = 5.0e-4  # m, smallest grain radius of the study (STUDY section 1)
-R_M = 5.0e-4  # m, membrane particle radius (config/config.yaml)
+R_M = membrane()["radius"]  # m, membrane particle radius (config/config.yaml)
 DT = 3.0e-6  # s, under dt_c/10 = 3.69e-6 s of the chain's highest mode (k_b = k_n)
-
-MATERIAL = {
-    "density": 2600.0,
-    "thickness": 1.0,
-    "normal_stiffness": 1.5e6,
-    "tangential_stiffness": 1.0e6,
-    "normal_damping": 500.0,
-    "tangential_damping": 500.0,
-    "friction": {"particle_particle": 0.5, "particle_wall": 0.0, "particle_membrane": 0.0},
-}
-
-
-def _membrane(spacing: float = 5.0e-4) -> dict:
-    return {
-        "radius": R_M,
-        "spacing": spacing,
-        "bond_stiffness": 1.5e6,
-        "bond_damping": 500.0,
-        "density": 2600.0,
-    }
 
 
 def _scene(particles: dict, box: dict, stages: list, integrator: str = "verlet", **extra):
@@ -50,7 +31,7 @@ def _scene(particles: dict, box: dict, stages: list, integrator: str = "verlet",
         "particles": particles,
         "material": MATERIAL,
         "box": box,
-        "membrane": _membrane(),
+        "membrane": membrane(),
         "integrator": {"name": integrator},
         "time_step": DT,
         "neighbour": {"skin": 1.0e-4},
@@ -67,24 +48,15 @@ def _specimen_particles(n: int, box: dict, seed: int = 0) -> dict:
     return {"x": sp.x.tolist(), "y": sp.y.tolist(), "radius": sp.radius.tolist()}
 
 
-def _servo(time: float = 2.0e-5, speed: float = 0.2) -> dict:
-    return {"mode": "force", "servo_time": time, "servo_max_speed": speed}
-
-
-def _stage_loop(sim: Simulation, every: int, on_record=None):
-    """Run every stage as ``Simulation.run`` does (steps to the next record or event, record,
-    stop test, next stage), calling ``on_record(sim, record)`` after every record."""
+def _stage_loop(sim: Simulation, on_record=None):
+    """Run every stage as ``Simulation.run`` does (``Simulation.record_interval`` to the stop,
+    then the next stage), calling ``on_record(sim, record)`` after every record."""
     while True:
         while True:
-            n = every - (sim.step % every)
-            event = sim._steps_to_event()
-            if event is not None:
-                n = min(n, event)
-            sim.advance(n)
-            record = sim._record()
+            stopped = sim.record_interval()
             if on_record is not None:
-                on_record(sim, record)
-            if sim._stage_finished(record) is not None:
+                on_record(sim, sim.last_record)
+            if stopped is not None:
                 break
         if sim.stage_index + 1 == len(sim.scene["stages"]):
             return
@@ -136,7 +108,7 @@ def test_smallest_disks_stay_inside_the_membranes(spacing):
             "name": "membrane",
             "membranes": True,
             "pressure": {"time": [0.0, 0.01], "value": [0.0, p]},
-            "walls": {"bottom": _servo(), "top": _servo()},
+            "walls": {"bottom": servo(2.0e-5, 0.2), "top": servo(2.0e-5, 0.2)},
             "stop": {"time": 0.02},
         },
         {
@@ -151,7 +123,7 @@ def test_smallest_disks_stay_inside_the_membranes(spacing):
     ]
     particles = {"x": x.tolist(), "y": y.tolist(), "radius": [R_MIN] * x.size}
     scene = _scene(particles, {"left": 0.0, "right": width, "bottom": 0.0, "top": height}, stages)
-    scene["membrane"] = _membrane(spacing)
+    scene["membrane"] = membrane(spacing)
     sim = Simulation(scene)
     sim.start()
     grains = x.size
@@ -181,7 +153,7 @@ def test_smallest_disks_stay_inside_the_membranes(spacing):
         seen["records"] += 1
         seen["worst"] = min(seen["worst"], float(margin.min()))
 
-    _stage_loop(sim, 25, check)
+    _stage_loop(sim, check)
     strain = (sim.stage_height0 - (sim.walls.position[3] - sim.walls.position[2])) / height
     assert strain > 0.14
     assert seen["records"] > 200
@@ -203,35 +175,14 @@ def test_smallest_disks_stay_inside_the_membranes(spacing):
 BOX = {"left": 0.0, "right": 0.012, "bottom": 0.0, "top": 0.024}
 
 
-def _walls_stage(u: float = 2.0e-4, v: float = 0.1) -> dict:
-    wall = {"mode": "velocity", "velocity": v, "max_displacement": u}
-    return {
-        "name": "walls",
-        "walls": {s: dict(wall) for s in ("left", "right", "bottom", "top")},
-        "stop": {"displacement": u, "wall": "bottom"},
-    }
-
-
-def _membrane_stage(p: float = 5000.0, ramp: float = 0.01, time: float = 0.003, walls=None):
-    stage = {
-        "name": "membrane",
-        "membranes": True,
-        "pressure": {"time": [0.0, ramp], "value": [0.0, p]},
-        "stop": {"time": time},
-    }
-    if walls is not None:
-        stage["walls"] = walls
-    return stage
-
-
 def test_walls_scene_runs_no_membrane_code():
     """Four rigid walls, no membrane stage: no membrane properties, no chains, no bonds, the
     kernels' membrane switch off, no pressure force ever applied, membrane series NaN."""
-    scene = _scene(_specimen_particles(150, BOX), BOX, [_walls_stage()])
+    scene = _scene(_specimen_particles(150, BOX), BOX, [walls_stage(0.1, 2.0e-4)])
     scene.pop("membrane")
     sim = Simulation(scene)
     sim.start()
-    _stage_loop(sim, 25)
+    _stage_loop(sim)
     assert sim.membrane is None
     assert sim.chains == []
     assert sim.membranes.bond_i.size == 0 and sim.membranes.bond_j.size == 0
@@ -249,7 +200,7 @@ def test_walls_scene_runs_no_membrane_code():
 def test_membranes_switch_on_only_with_their_stage():
     """Scenario 3 shape: the walls stage runs without membrane code; the membrane stage inserts
     two chains (one bond fewer than particles each) and switches the kernels' membrane code on."""
-    scene = _scene(_specimen_particles(150, BOX), BOX, [_walls_stage(), _membrane_stage()])
+    scene = _scene(_specimen_particles(150, BOX), BOX, [walls_stage(0.1, 2.0e-4), membrane_stage()])
     sim = Simulation(scene)
     sim.start()
     grains = sim.n
@@ -297,7 +248,7 @@ def test_pressure_does_the_work_p_dA(integrator):
     """
     gx, gy = np.meshgrid(np.linspace(0.004, 0.008, 3), np.linspace(0.003, 0.021, 8))
     particles = {"x": gx.ravel().tolist(), "y": gy.ravel().tolist(), "radius": [1.0e-3] * 24}
-    scene = _scene(particles, BOX, [_membrane_stage(time=0.03)], integrator)
+    scene = _scene(particles, BOX, [membrane_stage(time=0.03)], integrator)
     dt = scene["time_step"] = 2.0e-6
     sim = Simulation(scene)
     sim.start()
@@ -331,8 +282,8 @@ def test_chain_ends_slide_on_the_walls(integrator):
     record the first particle of each chain sits one membrane radius above the bottom wall,
     the last one below the top wall, with the wall's vertical velocity, while sliding along
     the wall (their x changes)."""
-    stage = _membrane_stage(
-        ramp=0.01, time=0.015, walls={"bottom": _servo(1.0e-3, 0.05), "top": _servo(1.0e-3, 0.05)}
+    stage = membrane_stage(
+        ramp=0.01, time=0.015, walls={"bottom": servo(1.0e-3, 0.05), "top": servo(1.0e-3, 0.05)}
     )
     scene = _scene(_specimen_particles(150, BOX), BOX, [stage], integrator)
     sim = Simulation(scene)
@@ -353,7 +304,7 @@ def test_chain_ends_slide_on_the_walls(integrator):
         assert record["wall_bottom_position"] == pytest.approx(w.position[2], abs=0.0)
         count["records"] += 1
 
-    _stage_loop(sim, 25, check)
+    _stage_loop(sim, check)
     assert count["records"] >= 200
     # the walls moved (force control) and the ends slid inward along them
     assert sim.displacement("bottom") > 1.0e-6 and sim.displacement("top") > 1.0e-6

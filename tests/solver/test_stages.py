@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 import pytest
+from scene_parts import MATERIAL, SIDES, membrane, membrane_stage, servo, walls_stage
 
 from solver.kernels.state import FORCE
 from solver.run import Simulation, run_scene
@@ -23,17 +24,7 @@ from solver.specimen import generate_specimen, write_specimen_store
 
 BOX = {"left": 0.0, "right": 0.017, "bottom": 0.0, "top": 0.034}
 DT = 3.0e-6
-SIDES = ("left", "right", "bottom", "top")
-MATERIAL = {
-    "density": 2600.0,
-    "thickness": 1.0,
-    "normal_stiffness": 1.5e6,
-    "tangential_stiffness": 1.0e6,
-    "normal_damping": 500.0,
-    "tangential_damping": 500.0,
-    "friction": {"particle_particle": 0.5, "particle_wall": 0.0, "particle_membrane": 0.0},
-}
-SERVO = {"mode": "force", "servo_time": 1.0e-3, "servo_max_speed": 0.05}
+SERVO = servo(1.0e-3, 0.05)
 
 
 @pytest.fixture(scope="module")
@@ -50,13 +41,7 @@ def _scene(specimen, stages, integrator="verlet", every=20, **record):
         "particles": {"store": specimen},
         "material": MATERIAL,
         "box": BOX,
-        "membrane": {
-            "radius": 5.0e-4,
-            "spacing": 5.0e-4,
-            "bond_stiffness": 1.5e6,
-            "bond_damping": 500.0,
-            "density": 2600.0,
-        },
+        "membrane": membrane(),
         "integrator": {"name": integrator},
         "time_step": DT,
         "neighbour": {"skin": 1.0e-4},
@@ -66,23 +51,8 @@ def _scene(specimen, stages, integrator="verlet", every=20, **record):
     }
 
 
-def _walls_stage(v, u):
-    wall = {"mode": "velocity", "velocity": v, "max_displacement": u}
-    return {
-        "name": "walls",
-        "walls": {s: dict(wall) for s in SIDES},
-        "stop": {"displacement": u, "wall": "bottom"},
-    }
-
-
 def _membrane_stage(time=0.003):
-    return {
-        "name": "membrane",
-        "membranes": True,
-        "pressure": {"time": [0.0, 0.05], "value": [0.0, 5000.0]},
-        "walls": {"bottom": dict(SERVO), "top": dict(SERVO)},
-        "stop": {"time": time},
-    }
+    return membrane_stage(time, ramp=0.05, walls={"bottom": dict(SERVO), "top": dict(SERVO)})
 
 
 def _run_stage(sim):
@@ -131,7 +101,7 @@ def test_scenario_3_switch_keeps_the_particle_state(specimen, integrator):
     run ends bitwise in the same state.
     """
     u = 0.6e-3
-    scene = _scene(specimen, [_walls_stage(0.05, u), _membrane_stage()], integrator)
+    scene = _scene(specimen, [walls_stage(0.05, u), _membrane_stage()], integrator)
     sim = Simulation(scene)
     sim.start()
     assert _run_stage(sim) == "displacement"
@@ -197,7 +167,7 @@ def test_scenario_3_bottom_force_series_is_continuous_at_the_switch(specimen, tm
     record change of the bottom-wall force across the switch is no larger than the one-step
     bound of the state at the switch, and of the size of the changes just before it."""
     u = 0.6e-3
-    scene = _scene(specimen, [_walls_stage(0.05, u), _membrane_stage(time=2.0e-4)], every=1)
+    scene = _scene(specimen, [walls_stage(0.05, u), _membrane_stage(time=2.0e-4)], every=1)
     run_scene(scene, tmp_path / "run.zarr", resume=False, progress="none")
     import zarr
 
@@ -222,7 +192,7 @@ def test_displacement_stop_lands_on_the_requested_u(specimen, tmp_path):
     stops on the step where the bottom wall reaches u (all four walls there, the last step
     shortened), the snapshot asked at u = 0.123 mm is taken within one step of it."""
     v, u, snap = 0.2, 0.37e-3, 0.123e-3
-    scene = _scene(specimen, [_walls_stage(v, u)], every=7, snapshot_displacements=[snap])
+    scene = _scene(specimen, [walls_stage(v, u)], every=7, snapshot_displacements=[snap])
     out = tmp_path / "walls.zarr"
     summary = run_scene(scene, out, resume=False, progress="none")
     (stage,) = summary["stages"]
