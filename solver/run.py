@@ -298,6 +298,7 @@ class Simulation:
             spring,
             np.ascontiguousarray(forces[:, 0]),
             np.ascontiguousarray(forces[:, 1]),
+            np.ones(self.n, dtype=np.uint8),  # carried history: every row may have some
             candidates,
             candidate_start,
             self.walls.position.copy(),

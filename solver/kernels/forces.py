@@ -37,6 +37,7 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
     spring = neighbours.spring
     normal_out = neighbours.normal_force
     tangential_out = neighbours.tangential_force
+    row_in_contact = neighbours.row_in_contact
     kn = material.normal_stiffness
     kt = material.tangential_stiffness
     gn = material.normal_damping
@@ -59,6 +60,9 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
         fyi = 0.0
         ti = 0.0
         touched = False
+        # a row that touched nothing last time has no history to drop: at large N that
+        # saves reading and writing three values per pair
+        had_contact = row_in_contact[i] != 0
         for b in range(start[i], start[i + 1]):
             j = neighbour[b]
             dx = xi - position[j, 0]
@@ -68,10 +72,11 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             dist2 = dx * dx + dy * dy
             if dist2 >= reach * reach:
                 # apart (the contact opened or never closed): history dropped; writing
-                # unconditionally is cheaper than testing whether there is anything to drop
-                spring[b] = 0.0
-                normal_out[b] = 0.0
-                tangential_out[b] = 0.0
+                # unconditionally is cheaper than testing each pair for anything to drop
+                if had_contact:
+                    spring[b] = 0.0
+                    normal_out[b] = 0.0
+                    tangential_out[b] = 0.0
                 continue
             touched = True
             dist = math.sqrt(dist2)
@@ -124,6 +129,7 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
             force[j, 0] -= fx
             force[j, 1] -= fy
             force[j, 2] -= rj * ft
+        row_in_contact[i] = touched
         if touched:
             force[i, 0] += fxi
             force[i, 1] += fyi

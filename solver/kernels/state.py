@@ -34,6 +34,7 @@ Neighbours = namedtuple(
         "spring",  # [p] tangential spring elongation, m
         "normal_force",  # [p] last normal force, N (0 when not in contact)
         "tangential_force",  # [p] last tangential force, N
+        "row_in_contact",  # [n] uint8: 0 when every pair of row i has zero history
         "wall_candidate",  # [m] per wall, the particles within its skin at the build
         "wall_candidate_start",  # [5] wall w's candidates: wall_candidate[start[w]:start[w+1]]
         "wall_reference",  # [4] wall positions at the build, m
