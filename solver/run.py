@@ -11,6 +11,7 @@ import sys
 import time as wallclock
 import warnings
 
+import numba
 import numpy as np
 
 from . import __version__
@@ -41,6 +42,14 @@ from .store import RunStore
 SIDES = ("left", "right", "bottom", "top")
 MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}
 INWARD = np.array([1.0, -1.0, 1.0, -1.0])
+
+
+def _row_reach(start, neighbour):
+    """The largest j - i over the pairs (i, j) of a CSR list (0 for an empty list)."""
+    if neighbour.shape[0] == 0:
+        return 0
+    rows = np.repeat(np.arange(start.shape[0] - 1), np.diff(start.astype(np.int64)))
+    return int((neighbour.astype(np.int64) - rows).max())
 
 
 class UnstableRunError(RuntimeError):
@@ -123,6 +132,14 @@ class Simulation:
         )
         self.integrator = GEAR5 if sc["integrator"]["name"] == "gear5" else VERLET
         self.has_friction = any(v > 0 for v in friction.values())
+        self.threads = int(sc["threads"])
+        if self.threads > 1:
+            if self.threads > numba.config.NUMBA_NUM_THREADS:
+                raise SceneError(
+                    f"scene field 'threads': {self.threads} is more than the "
+                    f"{numba.config.NUMBA_NUM_THREADS} threads numba can start here "
+                    f"(allowed: 1 to {numba.config.NUMBA_NUM_THREADS})"
+                )
         self.has_gravity = any(g != 0.0 for g in sc["gravity"])
         self._set_particles(
             data["x"], data["y"], data["radius"], data["vx"], data["vy"], data["omega"], kind
@@ -258,6 +275,7 @@ class Simulation:
             self.has_gravity,
             bool(self.chains),
             self.has_friction,
+            self.threads,
             self.stage_start_time if stage_start_time is None else stage_start_time,
             table_t,
             table_v,
@@ -299,6 +317,7 @@ class Simulation:
             np.ascontiguousarray(forces[:, 0]),
             np.ascontiguousarray(forces[:, 1]),
             np.ones(self.n, dtype=np.uint8),  # carried history: every row may have some
+            np.array([_row_reach(start, neighbour)], dtype=np.int64),
             candidates,
             candidate_start,
             self.walls.position.copy(),
@@ -691,6 +710,8 @@ class Simulation:
         mid = False
         remaining = n_steps
         control = self._control()
+        if self.threads > 1:
+            numba.set_num_threads(self.threads)  # a per-thread setting in numba
         while remaining > 0:
             worst = advance(
                 remaining,

@@ -84,6 +84,7 @@ DEFAULTS = {
     "name": "scene",
     "gravity": [0.0, 0.0],
     "allow_large_time_step": False,
+    "threads": 1,
     "progress": "auto",
     "guards": {"max_overlap_fraction": 0.5, "energy_growth_fraction": 0.5},
     "record": {

@@ -18,12 +18,14 @@ WALL_NORMAL_Y = (0.0, 0.0, 1.0, -1.0)
 
 
 @njit(cache=True, error_model="numpy")
-def pair_forces(particles, neighbours, material, time_step, step_velocity):
-    """Add the forces of all particle-particle contacts; returns (dissipated J, max ratio, i).
+def pair_forces(particles, neighbours, material, time_step, step_velocity, first_row, end_row):
+    """Add the forces of the particle-particle contacts of rows ``first_row`` to
+    ``end_row - 1`` of the neighbour list (all of them: 0, n); returns (dissipated J, max
+    ratio, i).
 
     ``step_velocity`` [n, 3] is the mean velocity over the step (it increments the tangential
     springs); ``max ratio`` is the largest overlap over the smaller radius, ``i`` the
-    particle with it.
+    particle with it. Row i adds to the forces of i and of its neighbours j > i only.
     """
     position = particles.position
     velocity = particles.eval_velocity
@@ -48,8 +50,7 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity):
     dissipated = 0.0
     worst = 0.0
     worst_particle = -1
-    n = position.shape[0]
-    for i in range(n):
+    for i in range(first_row, end_row):
         # only what the distance test needs is loaded for every row; the rest of particle
         # i is loaded in the contact branch (fewer live registers, nothing loaded for rows
         # without contacts), and force[i] is written only when i touches something

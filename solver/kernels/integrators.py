@@ -108,16 +108,21 @@ def verlet_correct(velocity, acceleration, force, inverse_mass, time_step):
 
 
 @njit(cache=True, error_model="numpy")
-def verlet_correct_predict(position, velocity, eval_velocity, force, inverse_mass, time_step):
+def verlet_correct_predict(
+    position, velocity, eval_velocity, force, inverse_mass, time_step, first, end
+):
     """:func:`verlet_correct` of this step, then :func:`verlet_predict` of the next, in one
-    pass (bitwise the same); ``force`` is zeroed for the next evaluation. The acceleration
-    is used on the spot and not stored: only a separate predictor reads it, and the time
-    loop ends every call with :func:`verlet_correct`, which stores it."""
-    p = position.reshape(-1)
-    v = velocity.reshape(-1)
-    e = eval_velocity.reshape(-1)
-    f = force.reshape(-1)
-    w = inverse_mass.reshape(-1)
+    pass (bitwise the same), for particles ``first`` to ``end - 1``; their force is zeroed
+    for the next evaluation. The acceleration is used on the spot and not stored: only a
+    separate predictor reads it, and the time loop ends every call with
+    :func:`verlet_correct`, which stores it."""
+    # slices first, then a loop from 0: a loop from an offset is not vectorised
+    dofs = slice(3 * first, 3 * end)
+    p = position.reshape(-1)[dofs]
+    v = velocity.reshape(-1)[dofs]
+    e = eval_velocity.reshape(-1)[dofs]
+    f = force.reshape(-1)[dofs]
+    w = inverse_mass.reshape(-1)[dofs]
     for k in range(p.shape[0]):
         accel, velocity_k = _verlet_kick(v[k], f[k], w[k], time_step)
         p[k], v[k], e[k] = _verlet_drift(p[k], velocity_k, accel, time_step)
@@ -171,28 +176,36 @@ def gear_correct(gear, position, velocity, force, inverse_mass, time_step, alpha
 
 @njit(cache=True, error_model="numpy")
 def gear_correct_predict(
-    gear, position, eval_velocity, step_velocity, force, inverse_mass, time_step, alpha0
-):
+    gear, position, eval_velocity, step_velocity, force, inverse_mass, time_step, alpha0,
+    first, end,
+):  # fmt: skip
     """:func:`gear_correct` of this step, then :func:`gear_predict` of the next, in one pass
-    (bitwise the same); ``force`` is zeroed for the next evaluation. The corrected velocity
-    is not stored: nothing in the step reads it, and the time loop ends every call with
-    :func:`gear_correct`, which stores it."""
+    (bitwise the same), for particles ``first`` to ``end - 1``; their force is zeroed for
+    the next evaluation. The corrected velocity is not stored: nothing in the step reads
+    it, and the time loop ends every call with :func:`gear_correct`, which stores it."""
+    dofs = slice(3 * first, 3 * end)
     g = gear.reshape(6, -1)
-    p = position.reshape(-1)
-    e = eval_velocity.reshape(-1)
-    s = step_velocity.reshape(-1)
-    f = force.reshape(-1)
-    w = inverse_mass.reshape(-1)
+    g0 = g[0, dofs]
+    g1 = g[1, dofs]
+    g2 = g[2, dofs]
+    g3 = g[3, dofs]
+    g4 = g[4, dofs]
+    g5 = g[5, dofs]
+    p = position.reshape(-1)[dofs]
+    e = eval_velocity.reshape(-1)[dofs]
+    s = step_velocity.reshape(-1)[dofs]
+    f = force.reshape(-1)[dofs]
+    w = inverse_mass.reshape(-1)[dofs]
     half_dt2 = 0.5 * time_step * time_step
     inv_dt = 1.0 / time_step
-    for k in range(g.shape[1]):
+    for k in range(p.shape[0]):
         r0, r1, r2, r3, r4, r5 = _gear_correct(
-            g[0, k], g[1, k], g[2, k], g[3, k], g[4, k], g[5, k], half_dt2 * f[k] * w[k], alpha0
+            g0[k], g1[k], g2[k], g3[k], g4[k], g5[k], half_dt2 * f[k] * w[k], alpha0
         )
-        change, g[1, k], g[2, k], g[3, k], g[4, k] = _gear_predict(r1, r2, r3, r4, r5)
-        g[5, k] = r5
-        g[0, k] = r0 + change
-        p[k] = g[0, k]
-        e[k] = g[1, k] * inv_dt
+        change, g1[k], g2[k], g3[k], g4[k] = _gear_predict(r1, r2, r3, r4, r5)
+        g5[k] = r5
+        g0[k] = r0 + change
+        p[k] = g0[k]
+        e[k] = g1[k] * inv_dt
         s[k] = change * inv_dt
         f[k] = 0.0

@@ -227,3 +227,16 @@ def _near_wall(position, radius, wall_position, skin, w, i):
     else:
         gap = wall_position[3] - position[i, 1]
     return gap < radius[i] + skin
+
+
+@njit(cache=True, error_model="numpy")
+def drift_check(position, reference, limit2, first, end):
+    """-1 if particles ``first`` to ``end - 1`` are within sqrt(limit2) [m] of their
+    positions at the build (``reference`` [n, 2]); else the first that is not (NaN counts
+    as not), for a rebuild or a non-finite stop."""
+    for i in range(first, end):
+        dx = position[i, 0] - reference[i, 0]
+        dy = position[i, 1] - reference[i, 1]
+        if not dx * dx + dy * dy <= limit2:
+            return i
+    return -1

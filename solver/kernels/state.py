@@ -35,6 +35,7 @@ Neighbours = namedtuple(
         "normal_force",  # [p] last normal force, N (0 when not in contact)
         "tangential_force",  # [p] last tangential force, N
         "row_in_contact",  # [n] uint8: 0 when every pair of row i has zero history
+        "row_reach",  # [1] int64: the largest j - i over the pairs (parallel chunks)
         "wall_candidate",  # [m] per wall, the particles within its skin at the build
         "wall_candidate_start",  # [5] wall w's candidates: wall_candidate[start[w]:start[w+1]]
         "wall_reference",  # [4] wall positions at the build, m
@@ -112,6 +113,7 @@ Control = namedtuple(
         "has_gravity",  # bool
         "has_membrane",  # bool
         "has_friction",  # bool
+        "threads",  # int: > 1 runs the large-N passes on that many threads (parallel.py)
         "stage_start_time",  # s, origin of the pressure table
         "pressure_time",  # [k] s, stage time
         "pressure_value",  # [k] N/m

@@ -19,6 +19,13 @@ from .integrators import (
     verlet_predict,
 )
 from .membrane import bond_forces, chain_end_reactions, constrain_chain_ends, pressure_forces
+from .neighbours import drift_check
+from .parallel import (
+    correct_predict_parallel,
+    drift_check_parallel,
+    pair_forces_parallel,
+    parallel_pays,
+)
 from .state import BOTTOM, DONE, NONFINITE, OVERLAP, REBUILD, TOP, VERLET
 from .walls import move_walls, table_value, wall_work_end
 
@@ -26,18 +33,6 @@ from .walls import move_walls, table_value, wall_work_end
 WORK, DISSIPATED, TIME = 0, 1, 2
 # status slots: code, steps completed, particle, (unused)
 CODE, STEPS, PARTICLE = 0, 1, 2
-
-
-@njit(cache=True, error_model="numpy")
-def _drift_check(position, reference, limit2):
-    """-1 if every particle is within sqrt(limit2) of its reference position; else the first
-    particle that is not (NaN counts as not), for a rebuild or a non-finite stop."""
-    for i in range(position.shape[0]):
-        dx = position[i, 0] - reference[i, 0]
-        dy = position[i, 1] - reference[i, 1]
-        if not dx * dx + dy * dy <= limit2:
-            return i
-    return -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -85,7 +80,13 @@ def evaluate_forces(
             force[i, 0] += mass[i] * gx
             force[i, 1] += mass[i] * gy
             work += dt * mass[i] * (gx * step_velocity[i, 0] + gy * step_velocity[i, 1])
-    lost, worst, culprit = pair_forces(particles, neighbours, material, dt, step_velocity)
+    n = position.shape[0]
+    if parallel_pays(n, neighbours.row_reach[0], control.threads):
+        lost, worst, culprit = pair_forces_parallel(
+            particles, neighbours, material, dt, step_velocity, control.threads
+        )
+    else:
+        lost, worst, culprit = pair_forces(particles, neighbours, material, dt, step_velocity, 0, n)
     lost_wall, worst_wall, culprit_wall = wall_forces(
         particles,
         walls,
@@ -150,6 +151,8 @@ def advance(
     # the chain ends are put on their walls between the corrector and the next predictor, so
     # with membranes the two stay apart
     fuse = not control.has_membrane
+    n = position.shape[0]
+    parallel = control.threads > 1
     predicted = False  # this step's predictor already ran, fused into the last corrector
     worst = 0.0
     for s in range(n_steps):
@@ -181,7 +184,12 @@ def advance(
             )
             if control.has_membrane:
                 constrain_chain_ends(particles, membranes, walls, material, dt, True)
-            drifted = _drift_check(position, particles.reference_position, limit2)
+            if parallel:
+                drifted = drift_check_parallel(
+                    position, particles.reference_position, limit2, control.threads
+                )
+            else:
+                drifted = drift_check(position, particles.reference_position, limit2, 0, n)
             if drifted >= 0 and not np.isfinite(position[drifted, 0] + position[drifted, 1]):
                 status[CODE] = NONFINITE
                 status[STEPS] = s
@@ -205,7 +213,9 @@ def advance(
         )
         stop = worst > control.max_overlap_fraction
         predicted = fuse and not stop and s + 1 < n_steps
-        if verlet and predicted:
+        if predicted and parallel:
+            correct_predict_parallel(particles, control, control.threads)
+        elif verlet and predicted:
             verlet_correct_predict(
                 position,
                 particles.velocity,
@@ -213,6 +223,8 @@ def advance(
                 force,
                 particles.inverse_mass,
                 dt,
+                0,
+                n,
             )
         elif verlet:
             verlet_correct(
@@ -228,6 +240,8 @@ def advance(
                 particles.inverse_mass,
                 dt,
                 control.gear_alpha0,
+                0,
+                n,
             )
         else:
             gear_correct(
