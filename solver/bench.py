@@ -594,6 +594,24 @@ def run_benchmark(args, log):
             f = by_name["verlet-frictionless-walls-only"]
             f["cheaper_than_verlet"] = bool(f["us_per_step"] < by_name["verlet"]["us_per_step"])
 
+        # the parallel path at the reference size: does it pay there?
+        if args.threads > 1 and "verlet" in warm:
+            v_sim = warm["verlet"][0]
+            log(f"verlet on {args.threads} threads (the parallel path) ...")
+            timed = time_interleaved(
+                {
+                    "serial": (v_sim, args.steps),
+                    "threads": (with_threads(v_sim, args.threads), args.steps),
+                },
+                args.repeats,
+            )
+            records.append(
+                threads_record(
+                    f"verlet-threads{args.threads}", args.threads, v_sim, args.steps, timed, common
+                )
+            )
+            log(format_record(records[-1]))
+
         # scaling: tiled specimens, each against the reference timed over the same window
         # (same steps after the same warm-up, in interleaved rounds)
         for n in args.sizes:
@@ -614,12 +632,34 @@ def run_benchmark(args, log):
                 ref.advance(warmup)
                 reference_warm[warmup] = ref
             load_before = load_average()
-            timed = time_interleaved(
-                {"base": (reference_warm[warmup], steps), "big": (sim, steps)}, args.repeats
-            )
+            runs = {"base": (reference_warm[warmup], steps), "big": (sim, steps)}
+            if args.threads > 1:
+                runs["threads"] = (with_threads(sim, args.threads), steps)
+            timed = time_interleaved(runs, args.repeats)
             record = make_record(f"verlet-N{n}", sim, steps, *timed["big"], extra, load_before)
-            del sim
             base = make_record("verlet", reference_warm[warmup], steps, *timed["base"])
+            threaded = None
+            if args.threads > 1:
+                threaded = threads_record(
+                    f"verlet-N{n}-threads{args.threads}",
+                    args.threads,
+                    sim,
+                    steps,
+                    {"serial": timed["big"], "threads": timed["threads"]},
+                    extra,
+                )
+                threaded["baseline_ns_per_particle_step"] = base["ns_per_particle_step"]
+                threaded["cost_ratio_to_2658"] = (
+                    threaded["ns_per_particle_step"] / base["ns_per_particle_step"]
+                )
+                threaded["target_cost_ratio"] = TARGETS["scaling_ratio_1e6"]
+                threaded["target_met"] = bool(
+                    threaded["cost_ratio_to_2658"] <= TARGETS["scaling_ratio_1e6"]
+                )
+                # the issue's targets are single-thread ones: this record says how far the
+                # parallel path gets, it does not replace the serial verdict
+                threaded["target_note"] = f"{args.threads} threads; the target is single-thread"
+            del sim
             record["baseline_steps"] = base["steps"]
             record["baseline_warmup_steps"] = warmup
             record["baseline_ns_per_particle_step"] = base["ns_per_particle_step"]
@@ -641,7 +681,30 @@ def run_benchmark(args, log):
             )
             records.append(record)
             log(format_record(record))
+            if threaded is not None:
+                records.append(threaded)
+                log(format_record(threaded))
     return records
+
+
+def with_threads(sim, threads):
+    """A copy of the warm simulation ``sim`` that runs the parallel path on ``threads``."""
+    copied = copy.deepcopy(sim)
+    copied.threads = int(threads)
+    copied.scene["threads"] = int(threads)
+    return copied
+
+
+def threads_record(name, threads, sim, steps, timed, extra):
+    """The record of the parallel path (``timed["threads"]``), with its speed-up over the
+    serial path timed in the same rounds (``timed["serial"]``), by wall time. The CPU-time
+    fields count this thread only and mean nothing here."""
+    record = make_record(name, with_threads(sim, threads), steps, *timed["threads"], extra)
+    record["threads"] = int(threads)
+    serial_best = min(timed["serial"][0])
+    record["serial_us_per_step"] = serial_best / steps * 1e6
+    record["speedup_over_serial"] = serial_best / min(timed["threads"][0])
+    return record
 
 
 def format_record(rec):
@@ -660,6 +723,11 @@ def format_record(rec):
         f"compile cold {num(rec['compile_seconds_cold'], '.2f')} s "
         f"cached {num(rec['compile_seconds_cached'], '.2f')} s"
     )
+    if "speedup_over_serial" in rec:
+        text += (
+            f" {rec['threads']} threads: {rec['speedup_over_serial']:.2f} x the serial path "
+            f"({rec['serial_us_per_step']:.2f} us/step)"
+        )
     if "cost_ratio_to_2658" in rec:
         text += (
             f" ratio to 2658 {rec['cost_ratio_to_2658']:.2f} "
@@ -725,15 +793,28 @@ def summary_lines(records):
             f"({'cheaper' if f['cheaper_than_verlet'] else 'NOT cheaper'})"
         )
     for rec in records:
+        threads = rec.get("threads", 1)
+        on = f" on {threads} threads" if threads > 1 else ""
         if "cost_ratio_to_2658" in rec:
             lines.append(
-                f"N = {rec['particles']}: {rec['ns_per_particle_step']:.2f} ns/particle-step, "
-                f"{rec['cost_ratio_to_2658']:.2f} x the 2658 case"
+                f"N = {rec['particles']}{on}: {rec['ns_per_particle_step']:.2f} "
+                f"ns/particle-step, {rec['cost_ratio_to_2658']:.2f} x the 2658 case (1 thread)"
                 + (
-                    f" (target <= 1.5 at 1e6: {verdict(rec['target_met'])})"
-                    if rec["particles"] >= 1_000_000
+                    f" (target <= 1.5 at 1e6, single-thread: {verdict(rec['target_met'])})"
+                    if rec["particles"] >= 1_000_000 and threads == 1
                     else ""
                 )
+                + (
+                    f" ({rec['speedup_over_serial']:.2f} x its serial run)"
+                    if "speedup_over_serial" in rec
+                    else ""
+                )
+            )
+        elif "speedup_over_serial" in rec:
+            lines.append(
+                f"N = {rec['particles']}{on}: {rec['us_per_step']:.2f} us/step, "
+                f"{rec['speedup_over_serial']:.2f} x the serial path (threads pay: "
+                f"{'yes' if rec['speedup_over_serial'] > 1.0 else 'no'})"
             )
     return lines
 
@@ -753,7 +834,8 @@ def _profile_loops():
         verlet_correct_predict,
         verlet_predict,
     )
-    from .kernels.step import _drift_check, _walls_drifted, evaluate_forces
+    from .kernels.neighbours import drift_check
+    from .kernels.step import _walls_drifted, evaluate_forces
     from .kernels.walls import move_walls, wall_work_end
 
     @njit
@@ -770,15 +852,16 @@ def _profile_loops():
     def verlet_correct_predict_loop(reps, p, dt):
         for _ in range(reps):
             verlet_correct_predict(
-                p.position, p.velocity, p.eval_velocity, p.force, p.inverse_mass, dt
-            )
+                p.position, p.velocity, p.eval_velocity, p.force, p.inverse_mass, dt, 0,
+                p.position.shape[0],
+            )  # fmt: skip
 
     @njit
     def gear_correct_predict_loop(reps, p, dt, alpha0):
         for _ in range(reps):
             gear_correct_predict(
                 p.gear, p.position, p.eval_velocity, p.step_velocity, p.force, p.inverse_mass,
-                dt, alpha0,
+                dt, alpha0, 0, p.position.shape[0],
             )  # fmt: skip
 
     @njit
@@ -800,7 +883,7 @@ def _profile_loops():
     def drift_check_loop(reps, p, walls, nb, limit2, limit):
         found = 0
         for _ in range(reps):
-            found += _drift_check(p.position, p.reference_position, limit2)
+            found += drift_check(p.position, p.reference_position, limit2, 0, p.position.shape[0])
             found += _walls_drifted(walls, nb.wall_reference, limit)
         return found
 
@@ -816,14 +899,14 @@ def _profile_loops():
     def pair_forces_loop(reps, p, nb, material, dt, sv):
         total = 0.0
         for _ in range(reps):
-            lost, worst, _ = pair_forces(p, nb, material, dt, sv)
+            lost, worst, _ = pair_forces(p, nb, material, dt, sv, 0, p.position.shape[0])
             total += lost + worst
         return total
 
     @njit
     def pair_forces_unused_loop(reps, p, nb, material, dt, sv):
         for _ in range(reps):
-            pair_forces(p, nb, material, dt, sv)
+            pair_forces(p, nb, material, dt, sv, 0, p.position.shape[0])
 
     @njit
     def wall_forces_loop(reps, p, walls, nb, material, dt, sv):
@@ -841,7 +924,7 @@ def _profile_loops():
         total = 0.0
         for _ in range(reps):
             p.force.reshape(-1)[:] = 0.0
-            lost, worst, _ = pair_forces(p, nb, material, dt, sv)
+            lost, worst, _ = pair_forces(p, nb, material, dt, sv, 0, p.position.shape[0])
             lost_w, worst_w, _ = wall_forces(
                 p, walls, nb.wall_candidate, nb.wall_candidate_start, material, dt, sv
             )
@@ -991,7 +1074,7 @@ def kernel_profile(state_name, sim, gear_sim, loops, reps, step_us, rebuilds_per
         ),
     )
     add(
-        "_drift_check + _walls_drifted",
+        "drift_check + _walls_drifted",
         per_call(
             "drift_check",
             lambda: (
@@ -1353,6 +1436,14 @@ def build_parser():
         action="store_true",
         help="do not time the minimal calibration kernel (solver/bench_minimal.py) next to verlet",
     )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=2,
+        help="also time the reference and the scaling sizes on this many threads (the "
+        "parallel path, scene field threads), against the serial path in the same rounds "
+        "(1: no)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument(
         "--profile",
@@ -1378,7 +1469,7 @@ def main(argv=None):
     if args.start_steps < 0:
         parser.error("--start-steps must not be negative")
     args.start_steps = min(args.start_steps, args.steps)
-    for name in ("steps", "warmup", "repeats", "reps"):
+    for name in ("steps", "warmup", "repeats", "reps", "threads"):
         if getattr(args, name) < (0 if name == "warmup" else 1):
             parser.error(f"--{name} must be positive")
     if not args.dense_displacement > 0:

@@ -132,14 +132,9 @@ class Simulation:
         )
         self.integrator = GEAR5 if sc["integrator"]["name"] == "gear5" else VERLET
         self.has_friction = any(v > 0 for v in friction.values())
+        # the work is cut into chunks by this number, whatever the cores: results depend on
+        # it alone, not on how many threads numba can start here
         self.threads = int(sc["threads"])
-        if self.threads > 1:
-            if self.threads > numba.config.NUMBA_NUM_THREADS:
-                raise SceneError(
-                    f"scene field 'threads': {self.threads} is more than the "
-                    f"{numba.config.NUMBA_NUM_THREADS} threads numba can start here "
-                    f"(allowed: 1 to {numba.config.NUMBA_NUM_THREADS})"
-                )
         self.has_gravity = any(g != 0.0 for g in sc["gravity"])
         self._set_particles(
             data["x"], data["y"], data["radius"], data["vx"], data["vy"], data["omega"], kind
@@ -710,8 +705,8 @@ class Simulation:
         mid = False
         remaining = n_steps
         control = self._control()
-        if self.threads > 1:
-            numba.set_num_threads(self.threads)  # a per-thread setting in numba
+        if self.threads > 1:  # numba's setting belongs to the calling thread
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
         while remaining > 0:
             worst = advance(
                 remaining,
