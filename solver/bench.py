@@ -399,6 +399,7 @@ def minimal_record(warm, steps, repeats, start_steps=0):
         "rebuilds_per_repeat": int(run.rebuilds),
         "compile_seconds_cold": None,
         "compile_seconds_cached": None,
+        "threads": 1,
         "note": "calibration only: solver/bench_minimal.py, from the warm verlet state",
     }
     if start_steps:
@@ -729,11 +730,10 @@ def format_record(rec):
             f"({rec['serial_us_per_step']:.2f} us/step)"
         )
     if "cost_ratio_to_2658" in rec:
-        text += (
-            f" ratio to 2658 {rec['cost_ratio_to_2658']:.2f} "
-            f"(CPU time {rec['cpu_cost_ratio_to_2658']:.2f}) "
-            f"(2658 over the same window: {rec['baseline_ns_per_particle_step']:.2f} ns)"
-        )
+        text += f" ratio to 2658 {rec['cost_ratio_to_2658']:.2f} "
+        if "cpu_cost_ratio_to_2658" in rec:
+            text += f"(CPU time {rec['cpu_cost_ratio_to_2658']:.2f}) "
+        text += f"(2658 over the same window: {rec['baseline_ns_per_particle_step']:.2f} ns)"
     return text
 
 

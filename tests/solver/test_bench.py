@@ -79,12 +79,19 @@ def test_bench_json_smoke():
         "--dense-displacement", "1e-4", "--skip-compile", "--json",
     )  # fmt: skip
     names = [rec["name"] for rec in records]
-    assert names == [*bench.CONFIGS, "minimal-kernel", "verlet-N10000"]
+    assert names == [
+        *bench.CONFIGS,
+        "minimal-kernel",
+        "verlet-threads2",
+        "verlet-N10000",
+        "verlet-N10000-threads2",
+    ]
     assert "generated specimen" in log
     for rec in records:
         for key in bench.KEYS:
             assert key in rec, (rec["name"], key)
-        assert rec["particles"] == (10_000 if rec["name"] == "verlet-N10000" else 2658)
+        assert rec["particles"] == (10_000 if "N10000" in rec["name"] else 2658)
+        assert rec["threads"] == (2 if rec["name"].endswith("threads2") else 1)
         assert rec["integrator"] in ("verlet", "gear5")
         assert rec["steps"] == 50
         for key in NUMBERS:
@@ -97,6 +104,9 @@ def test_bench_json_smoke():
     assert by_name["verlet-dense"]["contacts_per_step"] > 0
     assert by_name["verlet-dense"]["ns_per_contact"] > 0
     assert by_name["verlet-N10000"]["cost_ratio_to_2658"] > 0
+    for name in ("verlet-threads2", "verlet-N10000-threads2"):
+        assert by_name[name]["speedup_over_serial"] > 0 and by_name[name]["serial_us_per_step"] > 0
+    assert by_name["verlet-N10000-threads2"]["cost_ratio_to_2658"] > 0
     for name in ("verlet", "gear5", "verlet-frictionless-walls-only", "minimal-kernel"):
         assert by_name[name]["start_steps"] == 50 and by_name[name]["us_per_step_start"] > 0
     assert "us_per_step_start" not in by_name["verlet-dense"]
@@ -106,7 +116,7 @@ def test_bench_json_smoke():
 def test_bench_compile_time_in_fresh_interpreters():
     records, _ = _run(
         "--configs", "verlet", "--sizes", "none", "--steps", "20", "--warmup", "10",
-        "--repeats", "1", "--no-calibration", "--json",
+        "--repeats", "1", "--no-calibration", "--threads", "1", "--json",
     )  # fmt: skip
     (rec,) = records
     assert rec["compile_seconds_cold"] > 0 and rec["compile_seconds_cached"] > 0
