@@ -34,7 +34,7 @@ from .kernels.state import (
     Particles,
     Walls,
 )
-from .kernels.step import advance, evaluate_forces
+from .kernels.step import advance, advance_threads, evaluate_forces
 from .kernels.walls import loaded_length
 from .scene import SceneError, critical_time_step, load_particles, load_scene, membrane_properties
 from .store import RunStore
@@ -707,8 +707,9 @@ class Simulation:
         control = self._control()
         if self.threads > 1:  # numba's setting belongs to the calling thread
             numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        step = advance_threads if self.threads > 1 else advance
         while remaining > 0:
-            worst = advance(
+            worst = step(
                 remaining,
                 self.particles,
                 self.neighbours,

@@ -43,226 +43,267 @@ def _walls_drifted(walls, reference, limit):
     return False
 
 
-@njit(cache=True, error_model="numpy")
-def evaluate_forces(
-    particles,
-    neighbours,
-    walls,
-    membranes,
-    material,
-    control,
-    pressure,
-    step_velocity,
-    forces_zeroed=False,
-):
-    """Forces and torques on every particle at the current (predicted) state.
+def _force_evaluation(threaded):
+    """``evaluate_forces`` for the serial path or the threaded one: ``threaded`` is a
+    constant of the compiled code, so the serial path does not even compile the parallel
+    kernels (their compilation doubles the cold start)."""
 
-    ``step_velocity`` [n, 3]: mean velocity over the step (increments tangential springs and
-    gives the work of applied forces; zeros for an evaluation without a step).
-    ``forces_zeroed``: ``particles.force`` is already zero (a fused corrector-predictor pass
-    cleared it), so it is not cleared again.
-    Adds gravity, contacts, walls and, with membranes, bonds, pressure ``pressure`` [N/m] and
-    the chain-end reactions. Returns (work done on the specimen by gravity, pressure and
-    walls over this step [J] -- the walls' second trapezoidal half --, energy dissipated [J],
-    largest overlap ratio, the particle with it).
-    """
-    dt = control.time_step
-    position = particles.position
-    force = particles.force
-    mass = particles.mass
-    if not forces_zeroed:
-        force.reshape(-1)[:] = 0.0
-    work = 0.0
-    if control.has_gravity:
-        gx = material.gravity_x
-        gy = material.gravity_y
-        for i in range(position.shape[0]):
-            force[i, 0] += mass[i] * gx
-            force[i, 1] += mass[i] * gy
-            work += dt * mass[i] * (gx * step_velocity[i, 0] + gy * step_velocity[i, 1])
-    n = position.shape[0]
-    if parallel_pays(n, neighbours.row_reach[0], control.threads):
-        lost, worst, culprit = pair_forces_parallel(
-            particles, neighbours, material, dt, step_velocity, control.threads
-        )
-    else:
-        lost, worst, culprit = pair_forces(particles, neighbours, material, dt, step_velocity, 0, n)
-    lost_wall, worst_wall, culprit_wall = wall_forces(
+    @njit(cache=True, error_model="numpy")
+    def evaluate_forces(
         particles,
+        neighbours,
         walls,
-        neighbours.wall_candidate,
-        neighbours.wall_candidate_start,
+        membranes,
         material,
-        dt,
+        control,
+        pressure,
         step_velocity,
-    )
-    lost += lost_wall
-    if worst_wall > worst:
-        worst = worst_wall
-        culprit = culprit_wall
-    if control.has_membrane:
-        lost += bond_forces(particles, membranes, material, dt)
-        work += pressure_forces(
-            particles, membranes, pressure, material.thickness, step_velocity, dt
-        )
-        work += chain_end_reactions(particles, membranes, dt)
-        # the walls carry the chain ends: their reactions are part of the wall force the
-        # servo controls and records (their work is counted above, not in the walls' work)
-        walls.membrane_force[BOTTOM] = 0.0
-        walls.membrane_force[TOP] = 0.0
-        for c in range(membranes.chain_first.shape[0]):
-            walls.membrane_force[BOTTOM] += membranes.end_reaction[c, 0]
-            walls.membrane_force[TOP] -= membranes.end_reaction[c, 1]
-        walls.force[BOTTOM] += walls.membrane_force[BOTTOM]
-        walls.force[TOP] += walls.membrane_force[TOP]
-    work += wall_work_end(walls, dt)
-    return work, lost, worst, culprit
+        forces_zeroed=False,
+    ):
+        """Forces and torques on every particle at the current (predicted) state.
 
-
-@njit(cache=True, error_model="numpy")
-def advance(
-    n_steps,
-    particles,
-    neighbours,
-    walls,
-    membranes,
-    material,
-    control,
-    accumulators,
-    status,
-    mid_step,
-):
-    """Advance by ``n_steps`` time steps of ``control.time_step`` [s].
-
-    ``accumulators`` [3]: work done on the specimen by walls, pressure and gravity [J],
-    energy dissipated [J], simulated time [s]; updated in place. ``status`` [4] int64 is set
-    to (code, steps completed, particle, 0) with code DONE, REBUILD (positions already
-    predicted for the next step: rebuild and call again with ``mid_step=True``), OVERLAP
-    (an overlap above ``control.max_overlap_fraction`` of the smaller radius) or NONFINITE.
-    Returns the largest overlap ratio of the last step.
-    """
-    dt = control.time_step
-    verlet = control.integrator == VERLET
-    limit2 = 0.25 * control.skin * control.skin
-    position = particles.position
-    force = particles.force
-    # Verlet's half-step velocity is the step's mean velocity; Gear keeps its own
-    step_velocity = particles.velocity if verlet else particles.step_velocity
-    # the chain ends are put on their walls between the corrector and the next predictor, so
-    # with membranes the two stay apart
-    fuse = not control.has_membrane
-    n = position.shape[0]
-    parallel = control.threads > 1
-    predicted = False  # this step's predictor already ran, fused into the last corrector
-    worst = 0.0
-    for s in range(n_steps):
-        stage_time = accumulators[TIME] + dt - control.stage_start_time
-        pressure = table_value(stage_time, control.pressure_time, control.pressure_value)
-        zeroed = predicted
-        if not (mid_step and s == 0):
-            if verlet and not predicted:
-                verlet_predict(
-                    position,
-                    particles.velocity,
-                    particles.acceleration,
-                    particles.eval_velocity,
-                    dt,
-                )
-            elif not predicted:
-                gear_predict(
-                    particles.gear, position, particles.eval_velocity, particles.step_velocity, dt
-                )
-            accumulators[WORK] += move_walls(
-                walls,
-                particles,
-                membranes,
-                pressure,
-                material.normal_stiffness,
-                material.membrane_radius,
-                dt,
-                stage_time,
-            )
-            if control.has_membrane:
-                constrain_chain_ends(particles, membranes, walls, material, dt, True)
-            if parallel:
-                drifted = drift_check_parallel(
-                    position, particles.reference_position, limit2, control.threads
-                )
-            else:
-                drifted = drift_check(position, particles.reference_position, limit2, 0, n)
-            if drifted >= 0 and not np.isfinite(position[drifted, 0] + position[drifted, 1]):
-                status[CODE] = NONFINITE
-                status[STEPS] = s
-                status[PARTICLE] = drifted
-                return worst
-            if drifted >= 0 or _walls_drifted(walls, neighbours.wall_reference, 0.5 * control.skin):
-                status[CODE] = REBUILD
-                status[STEPS] = s
-                return worst
-
-        work, lost, worst, culprit = evaluate_forces(
-            particles,
-            neighbours,
-            walls,
-            membranes,
-            material,
-            control,
-            pressure,
-            step_velocity,
-            zeroed,
-        )
-        stop = worst > control.max_overlap_fraction
-        predicted = fuse and not stop and s + 1 < n_steps
-        if predicted and parallel:
-            correct_predict_parallel(particles, control, control.threads)
-        elif verlet and predicted:
-            verlet_correct_predict(
-                position,
-                particles.velocity,
-                particles.eval_velocity,
-                force,
-                particles.inverse_mass,
-                dt,
-                0,
-                n,
-            )
-        elif verlet:
-            verlet_correct(
-                particles.velocity, particles.acceleration, force, particles.inverse_mass, dt
-            )
-        elif predicted:
-            gear_correct_predict(
-                particles.gear,
-                position,
-                particles.eval_velocity,
-                particles.step_velocity,
-                force,
-                particles.inverse_mass,
-                dt,
-                control.gear_alpha0,
-                0,
-                n,
+        ``step_velocity`` [n, 3]: mean velocity over the step (increments tangential springs and
+        gives the work of applied forces; zeros for an evaluation without a step).
+        ``forces_zeroed``: ``particles.force`` is already zero (a fused corrector-predictor pass
+        cleared it), so it is not cleared again.
+        Adds gravity, contacts, walls and, with membranes, bonds, pressure ``pressure`` [N/m] and
+        the chain-end reactions. Returns (work done on the specimen by gravity, pressure and
+        walls over this step [J] -- the walls' second trapezoidal half --, energy dissipated [J],
+        largest overlap ratio, the particle with it).
+        """
+        dt = control.time_step
+        position = particles.position
+        force = particles.force
+        mass = particles.mass
+        if not forces_zeroed:
+            force.reshape(-1)[:] = 0.0
+        work = 0.0
+        if control.has_gravity:
+            gx = material.gravity_x
+            gy = material.gravity_y
+            for i in range(position.shape[0]):
+                force[i, 0] += mass[i] * gx
+                force[i, 1] += mass[i] * gy
+                work += dt * mass[i] * (gx * step_velocity[i, 0] + gy * step_velocity[i, 1])
+        n = position.shape[0]
+        if threaded and parallel_pays(n, neighbours.row_reach[0], control.threads):
+            lost, worst, culprit = pair_forces_parallel(
+                particles, neighbours, material, dt, step_velocity, control.threads
             )
         else:
-            gear_correct(
-                particles.gear,
-                position,
-                particles.velocity,
-                force,
-                particles.inverse_mass,
-                dt,
-                control.gear_alpha0,
+            lost, worst, culprit = pair_forces(
+                particles, neighbours, material, dt, step_velocity, 0, n
             )
+        lost_wall, worst_wall, culprit_wall = wall_forces(
+            particles,
+            walls,
+            neighbours.wall_candidate,
+            neighbours.wall_candidate_start,
+            material,
+            dt,
+            step_velocity,
+        )
+        lost += lost_wall
+        if worst_wall > worst:
+            worst = worst_wall
+            culprit = culprit_wall
         if control.has_membrane:
-            constrain_chain_ends(particles, membranes, walls, material, dt, False)
-        accumulators[WORK] += work
-        accumulators[DISSIPATED] += lost
-        accumulators[TIME] += dt
-        if stop:
-            status[CODE] = OVERLAP
-            status[STEPS] = s + 1
-            status[PARTICLE] = culprit
-            return worst
-    status[CODE] = DONE
-    status[STEPS] = n_steps
-    return worst
+            lost += bond_forces(particles, membranes, material, dt)
+            work += pressure_forces(
+                particles, membranes, pressure, material.thickness, step_velocity, dt
+            )
+            work += chain_end_reactions(particles, membranes, dt)
+            # the walls carry the chain ends: their reactions are part of the wall force the
+            # servo controls and records (their work is counted above, not in the walls' work)
+            walls.membrane_force[BOTTOM] = 0.0
+            walls.membrane_force[TOP] = 0.0
+            for c in range(membranes.chain_first.shape[0]):
+                walls.membrane_force[BOTTOM] += membranes.end_reaction[c, 0]
+                walls.membrane_force[TOP] -= membranes.end_reaction[c, 1]
+            walls.force[BOTTOM] += walls.membrane_force[BOTTOM]
+            walls.force[TOP] += walls.membrane_force[TOP]
+        work += wall_work_end(walls, dt)
+        return work, lost, worst, culprit
+
+    return evaluate_forces
+
+
+evaluate_forces = _force_evaluation(False)
+_evaluate_forces_threads = _force_evaluation(True)
+
+
+def _time_loop(threaded):
+    """``advance`` for the serial path or the threaded one (see :func:`_force_evaluation`)."""
+
+    @njit(cache=True, error_model="numpy")
+    def advance(
+        n_steps,
+        particles,
+        neighbours,
+        walls,
+        membranes,
+        material,
+        control,
+        accumulators,
+        status,
+        mid_step,
+    ):
+        """Advance by ``n_steps`` time steps of ``control.time_step`` [s].
+
+        ``accumulators`` [3]: work done on the specimen by walls, pressure and gravity [J],
+        energy dissipated [J], simulated time [s]; updated in place. ``status`` [4] int64 is set
+        to (code, steps completed, particle, 0) with code DONE, REBUILD (positions already
+        predicted for the next step: rebuild and call again with ``mid_step=True``), OVERLAP
+        (an overlap above ``control.max_overlap_fraction`` of the smaller radius) or NONFINITE.
+        Returns the largest overlap ratio of the last step.
+        """
+        dt = control.time_step
+        verlet = control.integrator == VERLET
+        limit2 = 0.25 * control.skin * control.skin
+        position = particles.position
+        force = particles.force
+        # Verlet's half-step velocity is the step's mean velocity; Gear keeps its own
+        step_velocity = particles.velocity if verlet else particles.step_velocity
+        # the chain ends are put on their walls between the corrector and the next predictor, so
+        # with membranes the two stay apart
+        fuse = not control.has_membrane
+        n = position.shape[0]
+        parallel = control.threads > 1
+        predicted = False  # this step's predictor already ran, fused into the last corrector
+        worst = 0.0
+        for s in range(n_steps):
+            stage_time = accumulators[TIME] + dt - control.stage_start_time
+            pressure = table_value(stage_time, control.pressure_time, control.pressure_value)
+            zeroed = predicted
+            if not (mid_step and s == 0):
+                if verlet and not predicted:
+                    verlet_predict(
+                        position,
+                        particles.velocity,
+                        particles.acceleration,
+                        particles.eval_velocity,
+                        dt,
+                    )
+                elif not predicted:
+                    gear_predict(
+                        particles.gear,
+                        position,
+                        particles.eval_velocity,
+                        particles.step_velocity,
+                        dt,
+                    )
+                accumulators[WORK] += move_walls(
+                    walls,
+                    particles,
+                    membranes,
+                    pressure,
+                    material.normal_stiffness,
+                    material.membrane_radius,
+                    dt,
+                    stage_time,
+                )
+                if control.has_membrane:
+                    constrain_chain_ends(particles, membranes, walls, material, dt, True)
+                if threaded and parallel:
+                    drifted = drift_check_parallel(
+                        position, particles.reference_position, limit2, control.threads
+                    )
+                else:
+                    drifted = drift_check(position, particles.reference_position, limit2, 0, n)
+                if drifted >= 0 and not np.isfinite(position[drifted, 0] + position[drifted, 1]):
+                    status[CODE] = NONFINITE
+                    status[STEPS] = s
+                    status[PARTICLE] = drifted
+                    return worst
+                if drifted >= 0 or _walls_drifted(
+                    walls, neighbours.wall_reference, 0.5 * control.skin
+                ):
+                    status[CODE] = REBUILD
+                    status[STEPS] = s
+                    return worst
+
+            if threaded:
+                work, lost, worst, culprit = _evaluate_forces_threads(
+                    particles,
+                    neighbours,
+                    walls,
+                    membranes,
+                    material,
+                    control,
+                    pressure,
+                    step_velocity,
+                    zeroed,
+                )
+            else:
+                work, lost, worst, culprit = evaluate_forces(
+                    particles,
+                    neighbours,
+                    walls,
+                    membranes,
+                    material,
+                    control,
+                    pressure,
+                    step_velocity,
+                    zeroed,
+                )
+            stop = worst > control.max_overlap_fraction
+            predicted = fuse and not stop and s + 1 < n_steps
+            if threaded and predicted and parallel:
+                correct_predict_parallel(particles, control, control.threads)
+            elif verlet and predicted:
+                verlet_correct_predict(
+                    position,
+                    particles.velocity,
+                    particles.eval_velocity,
+                    force,
+                    particles.inverse_mass,
+                    dt,
+                    0,
+                    n,
+                )
+            elif verlet:
+                verlet_correct(
+                    particles.velocity, particles.acceleration, force, particles.inverse_mass, dt
+                )
+            elif predicted:
+                gear_correct_predict(
+                    particles.gear,
+                    position,
+                    particles.eval_velocity,
+                    particles.step_velocity,
+                    force,
+                    particles.inverse_mass,
+                    dt,
+                    control.gear_alpha0,
+                    0,
+                    n,
+                )
+            else:
+                gear_correct(
+                    particles.gear,
+                    position,
+                    particles.velocity,
+                    force,
+                    particles.inverse_mass,
+                    dt,
+                    control.gear_alpha0,
+                )
+            if control.has_membrane:
+                constrain_chain_ends(particles, membranes, walls, material, dt, False)
+            accumulators[WORK] += work
+            accumulators[DISSIPATED] += lost
+            accumulators[TIME] += dt
+            if stop:
+                status[CODE] = OVERLAP
+                status[STEPS] = s + 1
+                status[PARTICLE] = culprit
+                return worst
+        status[CODE] = DONE
+        status[STEPS] = n_steps
+        return worst
+
+    return advance
+
+
+advance = _time_loop(False)
+advance_threads = _time_loop(True)
