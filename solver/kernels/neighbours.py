@@ -59,14 +59,14 @@ def _excluded(i, j, kind):
 
 @njit(cache=True, error_model="numpy")
 def _row(i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_members, out, w):
-    """Neighbours j > i of particle i, appended to ``out`` from index ``w`` (when ``out`` is
-    long enough; else only counted). Returns the new end index."""
+    """Neighbours j > i of particle i, appended to ``out`` from index ``w`` (while ``out``
+    has room; beyond it they are only counted). Returns the new end index."""
     xi = position[i, 0]
     yi = position[i, 1]
     reach_i = radius[i] + skin
     cx = cell_of[i] % nx
     cy = cell_of[i] // nx
-    fill = out.shape[0] > 0
+    room = out.shape[0]
     begin = w
     for oy in range(max(cy - 1, 0), min(cy + 2, ny)):
         for ox in range(max(cx - 1, 0), min(cx + 2, nx)):
@@ -78,7 +78,7 @@ def _row(i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_memb
                 reach = reach_i + radius[j]
                 # distance first, then the index test: fewer mispredicted branches
                 if dx * dx + dy * dy < reach * reach and j > i and not _excluded(i, j, kind):
-                    if fill:
+                    if w < room:
                         p = w  # insertion keeps the row sorted: rows are short
                         while p > begin and out[p - 1] > j:
                             out[p] = out[p - 1]
@@ -102,14 +102,12 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
     n = position.shape[0]
     nx, ny, cell_of, cell_start, cell_members = _cell_grid(position, radius, skin)
     start = np.zeros(n + 1, dtype=np.int64)
-    nothing = np.empty(0, dtype=np.int64)
+    # one pass into room for the old list's length and a quarter more (the list changes
+    # little between builds); a second pass only when that was not enough
+    room = old_neighbour.shape[0] + old_neighbour.shape[0] // 4 + 64
+    neighbour = np.empty(room, dtype=np.int64)
     for i in range(n):
-        start[i + 1] = start[i] + _row(
-            i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_members, nothing, 0
-        )
-    neighbour = np.empty(start[n], dtype=np.int64)
-    for i in range(n):
-        _row(
+        start[i + 1] = _row(
             i,
             position,
             radius,
@@ -123,6 +121,24 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
             neighbour,
             start[i],
         )
+    if start[n] > room:
+        neighbour = np.empty(start[n], dtype=np.int64)
+        for i in range(n):
+            _row(
+                i,
+                position,
+                radius,
+                kind,
+                skin,
+                nx,
+                ny,
+                cell_of,
+                cell_start,
+                cell_members,
+                neighbour,
+                start[i],
+            )
+    neighbour = neighbour[: start[n]]
     start = start.astype(np.uint64)
     neighbour = neighbour.astype(np.uint64)
     spring = carry_pair_values(
