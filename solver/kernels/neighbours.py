@@ -89,24 +89,10 @@ def _row(i, position, radius, kind, skin, nx, ny, cell_of, cell_start, cell_memb
 
 
 @njit(cache=True, error_model="numpy")
-def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour, old_spring):
-    """Build the CSR Verlet list and carry the tangential springs of surviving pairs over.
-
-    position [n, 2] m, radius [n] m, kind [n] (0 grain, 1 membrane), skin m;
-    old_start [n+1], old_neighbour [p], old_spring [p] m: the previous list (may be empty,
-    ``old_start`` of length 1 then). Returns ``(start [n+1], neighbour [p'], spring [p'])``:
-    the neighbours j > i of particle i are ``neighbour[start[i]:start[i+1]]``, ascending.
-    Indices are uint64: numba then skips the negative-index wraparound test on every load,
-    which costs a third of the time of the pair loop.
-    """
-    n = position.shape[0]
-    nx, ny, cell_of, cell_start, cell_members = _cell_grid(position, radius, skin)
-    start = np.zeros(n + 1, dtype=np.int64)
-    # one pass into room for the old list's length and a quarter more (the list changes
-    # little between builds); a second pass only when that was not enough
-    room = old_neighbour.shape[0] + old_neighbour.shape[0] // 4 + 64
-    neighbour = np.empty(room, dtype=np.int64)
-    for i in range(n):
+def _rows(position, radius, kind, skin, grid, start, out):
+    """Every row into ``out`` (as far as it has room) and its extent into ``start``."""
+    nx, ny, cell_of, cell_start, cell_members = grid
+    for i in range(position.shape[0]):
         start[i + 1] = _row(
             i,
             position,
@@ -118,26 +104,33 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
             cell_of,
             cell_start,
             cell_members,
-            neighbour,
+            out,
             start[i],
         )
+
+
+@njit(cache=True, error_model="numpy")
+def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour, old_spring):
+    """Build the CSR Verlet list and carry the tangential springs of surviving pairs over.
+
+    position [n, 2] m, radius [n] m, kind [n] (0 grain, 1 membrane), skin m;
+    old_start [n+1], old_neighbour [p], old_spring [p] m: the previous list (may be empty,
+    ``old_start`` of length 1 then). Returns ``(start [n+1], neighbour [p'], spring [p'])``:
+    the neighbours j > i of particle i are ``neighbour[start[i]:start[i+1]]``, ascending.
+    Indices are uint64: numba then skips the negative-index wraparound test on every load,
+    which costs a third of the time of the pair loop.
+    """
+    n = position.shape[0]
+    grid = _cell_grid(position, radius, skin)
+    start = np.zeros(n + 1, dtype=np.int64)
+    # one pass into room for the old list's length and a quarter more (the list changes
+    # little between builds); a second pass only when that was not enough
+    room = old_neighbour.shape[0] + old_neighbour.shape[0] // 4 + 64
+    neighbour = np.empty(room, dtype=np.int64)
+    _rows(position, radius, kind, skin, grid, start, neighbour)
     if start[n] > room:
         neighbour = np.empty(start[n], dtype=np.int64)
-        for i in range(n):
-            _row(
-                i,
-                position,
-                radius,
-                kind,
-                skin,
-                nx,
-                ny,
-                cell_of,
-                cell_start,
-                cell_members,
-                neighbour,
-                start[i],
-            )
+        _rows(position, radius, kind, skin, grid, start, neighbour)
     neighbour = neighbour[: start[n]]
     start = start.astype(np.uint64)
     neighbour = neighbour.astype(np.uint64)
