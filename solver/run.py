@@ -16,7 +16,12 @@ import numpy as np
 
 from . import __version__
 from .kernels import diagnostics
-from .kernels.neighbours import build_neighbour_list, build_wall_candidates, carry_pair_values
+from .kernels.neighbours import (
+    build_neighbour_list,
+    build_wall_candidates,
+    carry_pair_values,
+    row_reach,
+)
 from .kernels.state import (
     DONE,
     FIXED,
@@ -42,14 +47,6 @@ from .store import RunStore
 SIDES = ("left", "right", "bottom", "top")
 MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}
 INWARD = np.array([1.0, -1.0, 1.0, -1.0])
-
-
-def _row_reach(start, neighbour):
-    """The largest j - i over the pairs (i, j) of a CSR list (0 for an empty list)."""
-    if neighbour.shape[0] == 0:
-        return 0
-    rows = np.repeat(np.arange(start.shape[0] - 1), np.diff(start.astype(np.int64)))
-    return int((neighbour.astype(np.int64) - rows).max())
 
 
 class UnstableRunError(RuntimeError):
@@ -312,7 +309,7 @@ class Simulation:
             np.ascontiguousarray(forces[:, 0]),
             np.ascontiguousarray(forces[:, 1]),
             np.ones(self.n, dtype=np.uint8),  # carried history: every row may have some
-            np.array([_row_reach(start, neighbour)], dtype=np.int64),
+            np.array([row_reach(start, neighbour)], dtype=np.int64),
             candidates,
             candidate_start,
             self.walls.position.copy(),

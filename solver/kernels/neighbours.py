@@ -141,6 +141,18 @@ def build_neighbour_list(position, radius, kind, skin, old_start, old_neighbour,
 
 
 @njit(cache=True, error_model="numpy")
+def row_reach(start, neighbour):
+    """The largest j - i over the pairs (i, j) of a CSR list with ascending rows (0 when
+    empty): how far ahead of its row a pair can reach (the parallel chunks need it)."""
+    reach = 0
+    for i in range(start.shape[0] - 1):
+        end = np.int64(start[i + 1])
+        if end > np.int64(start[i]):
+            reach = max(reach, np.int64(neighbour[end - 1]) - i)
+    return reach
+
+
+@njit(cache=True, error_model="numpy")
 def carry_pair_values(old_start, old_neighbour, old_values, start, neighbour):
     """Per-pair values [p, k] of an old list moved onto a new one; new pairs get zeros.
 
