@@ -11,6 +11,7 @@ from solver.kernels.neighbours import (
     all_pairs_in_reach,
     build_neighbour_list,
     build_wall_candidates,
+    row_reach,
 )
 
 EMPTY = (np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0))
@@ -206,3 +207,18 @@ def test_energy_accounting_does_not_depend_on_when_the_list_was_rebuilt(fine_and
     fine, coarse = fine_and_coarse
     np.testing.assert_allclose(fine.accumulators, coarse.accumulators, rtol=1e-9)
     assert abs(fine.measure()["energy_residual"]) < 0.05
+
+
+def test_row_reach_is_the_largest_index_offset_of_the_list():
+    """What the parallel chunks rely on: max(j - i) over the pairs, 0 for an empty list."""
+    start = np.array([0, 2, 2, 3, 3], dtype=np.uint64)  # rows 0..3; rows 1 and 3 empty
+    neighbour = np.array([1, 3, 3], dtype=np.uint64)  # (0, 1), (0, 3), (2, 3)
+    assert row_reach(start, neighbour) == 3
+    assert row_reach(np.zeros(5, dtype=np.uint64), np.zeros(0, dtype=np.uint64)) == 0
+    rng = np.random.default_rng(1)
+    position = rng.uniform(0.0, 0.02, (300, 2))
+    radius = rng.uniform(2e-4, 1.4e-3, 300)
+    kind = np.zeros(300, dtype=np.int64)
+    start, neighbour, _ = build_neighbour_list(position, radius, kind, 1e-4, *EMPTY)
+    rows = np.repeat(np.arange(300), np.diff(start.astype(np.int64)))
+    assert row_reach(start, neighbour) == int((neighbour.astype(np.int64) - rows).max())
