@@ -11,6 +11,7 @@ dt_c/10 of the membrane chain); every test runs in a second or two once numba ha
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -217,6 +218,30 @@ def test_membranes_switch_on_only_with_their_stage():
     assert sim.membranes.bond_i.size == (b - a) + (d - c)
     assert list(sim.walls.active) == [0, 0, 1, 1]
     assert np.all(sim.particles.kind[grains:] == 1)
+
+
+def test_threads_with_membranes_keep_the_serial_pair_loop_and_its_bits():
+    """With membranes the chain particles come after every grain, so a grain's row reaches
+    across the list and the threaded pair loop falls back to the serial one; the threaded
+    drift check gives the same answer: from the same state at the start of the membrane
+    stage, 300 steps on two threads are bitwise the serial ones."""
+    scene = _scene(
+        _specimen_particles(150, BOX), BOX, [walls_stage(0.1, 2.0e-4), membrane_stage(time=1e-3)]
+    )
+    serial = Simulation(scene)
+    serial.start()
+    while serial._stage_finished(serial._record()) is None:
+        serial.advance(25)
+    serial._begin_stage(1)
+    threaded = copy.deepcopy(serial)
+    threaded.threads = 2
+    serial.advance(300)
+    threaded.advance(300)
+    assert threaded._control().has_membrane and threaded._control().threads == 2
+    assert threaded.neighbours.row_reach[0] > threaded.n // 4  # the fallback's condition
+    for field in ("position", "velocity", "force"):
+        assert np.array_equal(getattr(serial.particles, field), getattr(threaded.particles, field))
+    assert np.array_equal(serial.accumulators, threaded.accumulators)
 
 
 # ---------------------------------------------------------------------------------------
