@@ -4,6 +4,11 @@ It is put together from the components a scene has: gravity, friction and membra
 skipped entirely (``control.has_*``) when the scene has none. The loop returns early, in the
 middle of a step, when the neighbour list must be rebuilt (the caller rebuilds it and calls
 again with ``mid_step=True``), or when a guard trips.
+
+It is compiled twice: ``advance``, the serial path, and ``advance_threads``, which runs the
+pair loop and the particle passes on ``control.threads`` threads (``parallel.py``). Which
+one is a constant of the compiled code, so the serial one never compiles the parallel
+kernels.
 """
 
 import numpy as np
