@@ -303,11 +303,16 @@ def benchmark(name, warm, steps, repeats, extra=None):
     return make_record(name, warm, steps, seconds, rebuilds, cpu, extra, load_before)
 
 
-def make_record(name, warm, steps, seconds, rebuilds, cpu, extra=None, load_before=None):
+def make_record(
+    name, warm, steps, seconds, rebuilds, cpu, extra=None, load_before=None, contact_sample=None
+):
     """The record of timed repeats ``seconds`` of ``steps`` steps from ``warm``; counts the
-    contacts in an untimed replay."""
+    contacts in an untimed replay, unless ``contact_sample`` (what :func:`sample_contacts`
+    returns) comes from a replay of the same run already."""
     repeats = len(seconds)
-    (contacts, pairs, walls), samples = sample_contacts(warm, steps)
+    if contact_sample is None:
+        contact_sample = sample_contacts(warm, steps)
+    (contacts, pairs, walls), samples = contact_sample
     best = min(seconds)
     median = statistics.median(seconds)
     n = int(warm.n)
@@ -608,7 +613,13 @@ def run_benchmark(args, log):
             )
             records.append(
                 threads_record(
-                    f"verlet-threads{args.threads}", args.threads, v_sim, args.steps, timed, common
+                    f"verlet-threads{args.threads}",
+                    args.threads,
+                    v_sim,
+                    args.steps,
+                    timed,
+                    common,
+                    by_name["verlet"],
                 )
             )
             log(format_record(records[-1]))
@@ -648,6 +659,7 @@ def run_benchmark(args, log):
                     steps,
                     {"serial": timed["big"], "threads": timed["threads"]},
                     extra,
+                    record,
                 )
                 threaded["baseline_ns_per_particle_step"] = base["ns_per_particle_step"]
                 threaded["cost_ratio_to_2658"] = (
@@ -696,11 +708,21 @@ def with_threads(sim, threads):
     return copied
 
 
-def threads_record(name, threads, sim, steps, timed, extra):
+def threads_record(name, threads, sim, steps, timed, extra, serial):
     """The record of the parallel path (``timed["threads"]``), with its speed-up over the
     serial path timed in the same rounds (``timed["serial"]``), by wall time. The CPU-time
-    fields count this thread only and mean nothing here."""
-    record = make_record(name, with_threads(sim, threads), steps, *timed["threads"], extra)
+    fields count this thread only and mean nothing here. The contacts are those of the
+    serial record ``serial`` of the same run (the paths differ by round-off only), not
+    counted in a second replay."""
+    contact_sample = (
+        (
+            serial["contacts_per_step"],
+            serial["neighbour_pairs_per_step"],
+            serial["wall_contacts_per_step"],
+        ),
+        serial["contact_samples"],
+    )
+    record = make_record(name, sim, steps, *timed["threads"], extra, None, contact_sample)
     record["threads"] = int(threads)
     serial_best = min(timed["serial"][0])
     record["serial_us_per_step"] = serial_best / steps * 1e6
