@@ -50,30 +50,30 @@ def contact_force(
     the spring is set back so that spring and dashpot together give the capped force (the
     LAMMPS/LIGGGHTS rule; resetting the spring alone makes the force jump).
     """
+    # no branches: every quantity is computed and the applicable one selected, which gives
+    # the same values as branches would and lets the pair loop run on SIMD lanes
     dashpot_n = normal_damping * reduced_mass * normal_velocity
-    normal_force = normal_stiffness * overlap - dashpot_n
-    if clip_normal_force and normal_force < 0.0:
-        normal_force = 0.0
-        # the spring energy k h^2/2 is lost as the clipped contact opens
-        dissipated = normal_stiffness * overlap * normal_step_velocity * time_step
-    else:
-        dissipated = dashpot_n * normal_step_velocity * time_step
-    if friction <= 0.0:
-        return normal_force, 0.0, 0.0, dissipated
+    trial_normal = normal_stiffness * overlap - dashpot_n
+    clipped = clip_normal_force and trial_normal < 0.0
+    normal_force = 0.0 if clipped else trial_normal
+    # a clipped contact loses the spring energy k h^2/2 as it opens
+    dissipated = (
+        (normal_stiffness * overlap if clipped else dashpot_n) * normal_step_velocity * time_step
+    )
 
     increment = tangential_step_velocity * time_step
     approach = -normal_step_velocity * time_step  # overlap gained over the step
-    if overlap < approach:
-        # the surfaces met during this step: only the part of the step in contact stretches
-        # the spring (counting the whole step makes the tangential impulse first order in dt)
-        increment *= overlap / approach
-    spring = tangential_spring + increment
+    # the surfaces met during this step: only the part of the step in contact stretches
+    # the spring (counting the whole step makes the tangential impulse first order in dt)
+    increment = increment * (overlap / approach) if overlap < approach else increment
+    trial_spring = tangential_spring + increment
     dashpot = tangential_damping * reduced_mass * tangential_velocity
-    tangential_force = -tangential_stiffness * spring - dashpot
+    trial_force = -tangential_stiffness * trial_spring - dashpot
     cap = friction * normal_force
-    if abs(tangential_force) > cap:
-        tangential_force = cap if tangential_force > 0.0 else -cap
-        spring = -(tangential_force + dashpot) / tangential_stiffness
+    sliding = abs(trial_force) > cap
+    capped = cap if trial_force > 0.0 else -cap
+    tangential_force = capped if sliding else trial_force
+    spring = -(capped + dashpot) / tangential_stiffness if sliding else trial_spring
     # tangential dissipation = work the bodies did on the contact (trapezoidal in the force,
     # which is what the integrator's kinetic energy sees) minus the change of spring energy;
     # this covers the dashpot and the slider alike
@@ -82,7 +82,9 @@ def contact_force(
         * (previous_tangential_force + tangential_force)
         * (tangential_step_velocity * time_step)
     )
-    dissipated += work_on_contact - 0.5 * tangential_stiffness * (
+    tangential_dissipated = work_on_contact - 0.5 * tangential_stiffness * (
         spring * spring - tangential_spring * tangential_spring
     )
-    return normal_force, tangential_force, spring, dissipated
+    if friction > 0.0:
+        return normal_force, tangential_force, spring, dissipated + tangential_dissipated
+    return normal_force, 0.0, 0.0, dissipated

@@ -17,6 +17,140 @@ WALL_NORMAL_X = (1.0, -1.0, 0.0, 0.0)
 WALL_NORMAL_Y = (0.0, 0.0, 1.0, -1.0)
 
 
+# The pair loop works in three phases over blocks of contacts: the distance test gathers
+# each contact's inputs into a block (rows below), the contact law runs over the block on
+# SIMD lanes (it has no branches), and the forces are then added to the particles in the
+# contact order. Every sum is formed in the order a single loop over the contacts forms
+# it, so the results are bitwise those of that loop.
+# 96 contacts: the block's 21 rows (16 KB) stay in the L1 cache; 256 fill it and are slower.
+CONTACT_BLOCK = 96
+# inputs
+(DX, DY, REACH, MASS_I, MASS_J, DVX, DVY, SPIN, DDX, DDY, SPIN_STEP, SPRING, PREVIOUS,
+ FRICTION) = range(14)  # fmt: skip
+# outputs
+FX, FY, FT, FN, NEW_SPRING, LOST, OVERLAP = range(14, 21)
+BLOCK_ROWS = 21
+# pair index, particle i, particle j of each contact of the block
+PAIR, OWNER, OTHER = 0, 1, 2
+
+
+@njit(cache=True, error_model="numpy")
+def _block_contact_law(block, count, material, time_step, friction):
+    """The contact law for contacts 0 to ``count - 1`` of ``block`` (inputs to outputs).
+
+    ``friction``: True, or None where no contact kind has friction: numba compiles one
+    version for each, and the None version leaves the tangential part out (mu = 0 is then
+    a constant of the code).
+    """
+    kn = material.normal_stiffness
+    kt = material.tangential_stiffness
+    gn = material.normal_damping
+    gt = material.tangential_damping
+    clip = material.clip_normal_force > 0.0
+    for k in range(count):
+        dx = block[DX, k]
+        dy = block[DY, k]
+        dist = math.sqrt(dx * dx + dy * dy)
+        inv_dist = 1.0 / dist
+        nx = dx * inv_dist
+        ny = dy * inv_dist
+        overlap = block[REACH, k] - dist
+        mi = block[MASS_I, k]
+        mj = block[MASS_J, k]
+        dvx = block[DVX, k]
+        dvy = block[DVY, k]
+        ddx = block[DDX, k]
+        ddy = block[DDY, k]
+        fn, ft, new_spring, lost = contact_force(
+            overlap,
+            dvx * nx + dvy * ny,
+            -dvx * ny + dvy * nx - block[SPIN, k],
+            ddx * nx + ddy * ny,
+            -ddx * ny + ddy * nx - block[SPIN_STEP, k],
+            block[SPRING, k],
+            block[PREVIOUS, k],
+            mi * mj / (mi + mj),
+            kn,
+            kt,
+            gn,
+            gt,
+            0.0 if friction is None else block[FRICTION, k],
+            clip,
+            time_step,
+        )
+        block[FX, k] = fn * nx - ft * ny
+        block[FY, k] = fn * ny + ft * nx
+        block[FT, k] = ft
+        block[FN, k] = fn
+        block[NEW_SPRING, k] = new_spring
+        block[LOST, k] = lost
+        block[OVERLAP, k] = overlap
+
+
+@njit(cache=True, error_model="numpy")
+def _block_scatter(block, pairs, count, particles, neighbours, totals, row):
+    """Add the forces of contacts 0 to ``count - 1`` of ``block`` to the particles and
+    store their pair history, in the contact order.
+
+    ``totals`` [3] (dissipated J, largest overlap ratio, its particle) and ``row`` [4]
+    (the particle whose row is open, its force and torque sums) are carried from block to
+    block: particle i's own sum is added once its row is complete, as a single loop over
+    the contacts does it.
+    """
+    radius = particles.radius
+    force = particles.force
+    spring = neighbours.spring
+    normal_out = neighbours.normal_force
+    tangential_out = neighbours.tangential_force
+    dissipated = totals[0]
+    worst = totals[1]
+    worst_particle = np.int64(totals[2])
+    owner = np.int64(row[0])
+    fxi = row[1]
+    fyi = row[2]
+    ti = row[3]
+    for k in range(count):
+        b = pairs[PAIR, k]
+        i = pairs[OWNER, k]
+        j = pairs[OTHER, k]
+        if i != owner:
+            if owner >= 0:
+                force[owner, 0] += fxi
+                force[owner, 1] += fyi
+                force[owner, 2] += ti
+            owner = i
+            fxi = 0.0
+            fyi = 0.0
+            ti = 0.0
+        ri = radius[i]
+        rj = radius[j]
+        overlap = block[OVERLAP, k]
+        smaller = min(ri, rj)
+        if overlap > worst * smaller:  # divide only for a new maximum
+            worst = overlap / smaller
+            worst_particle = i if ri <= rj else j
+        ft = block[FT, k]
+        spring[b] = block[NEW_SPRING, k]
+        normal_out[b] = block[FN, k]
+        tangential_out[b] = ft
+        dissipated += block[LOST, k]
+        fx = block[FX, k]
+        fy = block[FY, k]
+        fxi += fx
+        fyi += fy
+        ti -= ri * ft
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+        force[j, 2] -= rj * ft
+    totals[0] = dissipated
+    totals[1] = worst
+    totals[2] = worst_particle
+    row[0] = owner
+    row[1] = fxi
+    row[2] = fyi
+    row[3] = ti
+
+
 @njit(cache=True, error_model="numpy")
 def pair_forces(particles, neighbours, material, time_step, step_velocity, first_row, end_row):
     """Add the forces of the particle-particle contacts of rows ``first_row`` to
@@ -33,33 +167,24 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity, first
     radius = particles.radius
     mass = particles.mass
     kind = particles.kind
-    force = particles.force
     start = neighbours.start
     neighbour = neighbours.neighbour
     spring = neighbours.spring
     normal_out = neighbours.normal_force
     tangential_out = neighbours.tangential_force
     row_in_contact = neighbours.row_in_contact
-    kn = material.normal_stiffness
-    kt = material.tangential_stiffness
-    gn = material.normal_damping
-    gt = material.tangential_damping
-    clip = material.clip_normal_force > 0.0
     friction_pp = material.friction_particle_particle
     friction_pm = material.friction_particle_membrane
-    dissipated = 0.0
-    worst = 0.0
-    worst_particle = -1
+    friction = friction_pp > 0.0 or friction_pm > 0.0
+    block = np.empty((BLOCK_ROWS, CONTACT_BLOCK))
+    pairs = np.empty((3, CONTACT_BLOCK), dtype=np.int64)
+    totals = np.array([0.0, 0.0, -1.0])
+    row = np.array([-1.0, 0.0, 0.0, 0.0])
+    count = 0
     for i in range(first_row, end_row):
-        # only what the distance test needs is loaded for every row; the rest of particle
-        # i is loaded in the contact branch (fewer live registers, nothing loaded for rows
-        # without contacts), and force[i] is written only when i touches something
         xi = position[i, 0]
         yi = position[i, 1]
         ri = radius[i]
-        fxi = 0.0
-        fyi = 0.0
-        ti = 0.0
         touched = False
         # a row that touched nothing last time has no history to drop: at large N that
         # saves reading and writing three values per pair
@@ -70,72 +195,51 @@ def pair_forces(particles, neighbours, material, time_step, step_velocity, first
             dy = yi - position[j, 1]
             rj = radius[j]
             reach = ri + rj
-            dist2 = dx * dx + dy * dy
-            if dist2 >= reach * reach:
-                # apart (the contact opened or never closed): history dropped; writing
-                # unconditionally is cheaper than testing each pair for anything to drop
+            if dx * dx + dy * dy >= reach * reach:
+                # apart (the contact opened or never closed): history dropped
                 if had_contact:
                     spring[b] = 0.0
                     normal_out[b] = 0.0
                     tangential_out[b] = 0.0
                 continue
             touched = True
-            dist = math.sqrt(dist2)
-            overlap = reach - dist
-            inv_dist = 1.0 / dist
-            nx = dx * inv_dist
-            ny = dy * inv_dist
-            smaller = min(ri, rj)
-            if overlap > worst * smaller:  # divide only for a new maximum
-                worst = overlap / smaller
-                worst_particle = i if ri <= rj else np.int64(j)
-            mi = mass[i]
-            mj = mass[j]
-            reduced = mi * mj / (mi + mj)
-            dvx = velocity[i, 0] - velocity[j, 0]
-            dvy = velocity[i, 1] - velocity[j, 1]
-            vn = dvx * nx + dvy * ny
-            vt = -dvx * ny + dvy * nx - (ri * velocity[i, 2] + rj * velocity[j, 2])
-            friction = friction_pp if kind[i] == 0 and kind[j] == 0 else friction_pm
-            ddx = displacement[i, 0] - displacement[j, 0]
-            ddy = displacement[i, 1] - displacement[j, 1]
-            vn_step = ddx * nx + ddy * ny
-            vt_step = -ddx * ny + ddy * nx - (ri * displacement[i, 2] + rj * displacement[j, 2])
-            fn, ft, new_spring, lost = contact_force(
-                overlap,
-                vn,
-                vt,
-                vn_step,
-                vt_step,
-                spring[b],
-                tangential_out[b],
-                reduced,
-                kn,
-                kt,
-                gn,
-                gt,
-                friction,
-                clip,
-                time_step,
-            )
-            spring[b] = new_spring
-            normal_out[b] = fn
-            tangential_out[b] = ft
-            dissipated += lost
-            fx = fn * nx - ft * ny
-            fy = fn * ny + ft * nx
-            fxi += fx
-            fyi += fy
-            ti -= ri * ft
-            force[j, 0] -= fx
-            force[j, 1] -= fy
-            force[j, 2] -= rj * ft
+            block[DX, count] = dx
+            block[DY, count] = dy
+            block[REACH, count] = reach
+            block[MASS_I, count] = mass[i]
+            block[MASS_J, count] = mass[j]
+            block[DVX, count] = velocity[i, 0] - velocity[j, 0]
+            block[DVY, count] = velocity[i, 1] - velocity[j, 1]
+            block[SPIN, count] = ri * velocity[i, 2] + rj * velocity[j, 2]
+            block[DDX, count] = displacement[i, 0] - displacement[j, 0]
+            block[DDY, count] = displacement[i, 1] - displacement[j, 1]
+            block[SPIN_STEP, count] = ri * displacement[i, 2] + rj * displacement[j, 2]
+            block[SPRING, count] = spring[b]
+            block[PREVIOUS, count] = tangential_out[b]
+            block[FRICTION, count] = friction_pp if kind[i] == 0 and kind[j] == 0 else friction_pm
+            pairs[PAIR, count] = b
+            pairs[OWNER, count] = i
+            pairs[OTHER, count] = j
+            count += 1
+            if count == CONTACT_BLOCK:
+                if friction:
+                    _block_contact_law(block, count, material, time_step, True)
+                else:
+                    _block_contact_law(block, count, material, time_step, None)
+                _block_scatter(block, pairs, count, particles, neighbours, totals, row)
+                count = 0
         row_in_contact[i] = touched
-        if touched:
-            force[i, 0] += fxi
-            force[i, 1] += fyi
-            force[i, 2] += ti
-    return dissipated, worst, worst_particle
+    if friction:
+        _block_contact_law(block, count, material, time_step, True)
+    else:
+        _block_contact_law(block, count, material, time_step, None)
+    _block_scatter(block, pairs, count, particles, neighbours, totals, row)
+    owner = np.int64(row[0])
+    if owner >= 0:
+        particles.force[owner, 0] += row[1]
+        particles.force[owner, 1] += row[2]
+        particles.force[owner, 2] += row[3]
+    return totals[0], totals[1], np.int64(totals[2])
 
 
 @njit(cache=True, error_model="numpy")
