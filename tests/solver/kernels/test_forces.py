@@ -5,16 +5,18 @@ import numpy as np
 import pytest
 
 from solver import Simulation
-from solver.kernels.forces import WALL_NORMAL_X, WALL_NORMAL_Y
+from solver.kernels.contact import contact_force
+from solver.kernels.forces import CONTACT_BLOCK, WALL_NORMAL_X, WALL_NORMAL_Y, pair_forces
 
 MU_PP = 0.5
 MU_PW = 0.3
 
 
-def packing(dem, integrator, *, speed=0.05, spin=60.0, seed=3):
-    """100 disks on a 2 mm lattice, radii 0.94-1.06 mm (overlaps up to 6 % of a radius),
-    random velocities and spins, the walls pressing on the outer rows and moving in."""
-    particles, box = dem.lattice(10, 10, 2e-3, (0.47, 0.53), seed, speed=speed, spin=spin)
+def packing(dem, integrator, *, speed=0.05, spin=60.0, seed=3, columns=10, mu_pp=MU_PP):
+    """100 disks (``columns`` x 10) on a 2 mm lattice, radii 0.94-1.06 mm (overlaps up to
+    6 % of a radius), random velocities and spins, the walls pressing on the outer rows and
+    moving in."""
+    particles, box = dem.lattice(columns, 10, 2e-3, (0.47, 0.53), seed, speed=speed, spin=spin)
     dt = dem.critical_time_step(0.94e-3) / 50
     walls = {
         side: {"mode": "velocity", "velocity": 0.02, "max_displacement": 1e-3}
@@ -26,7 +28,7 @@ def packing(dem, integrator, *, speed=0.05, spin=60.0, seed=3):
         integrator=integrator,
         box=box,
         walls=walls,
-        friction={"particle_particle": MU_PP, "particle_wall": MU_PW},
+        friction={"particle_particle": mu_pp, "particle_wall": MU_PW},
     )
     sim = Simulation(sc)
     sim.start()
@@ -172,3 +174,86 @@ def test_disk_rolling_on_a_wall_has_no_tangential_force(dem, integrator):
     assert steps_loaded > 20
     assert sim.particles.velocity[0, 0] == pytest.approx(0.1, rel=1e-12)
     assert sim.particles.velocity[0, 2] == pytest.approx(-200.0, rel=1e-12)
+
+
+def contact_by_contact(p, nb, material, dt, step_velocity):
+    """The pair loop written plainly: one contact at a time, in row order, in Python.
+
+    Returns (force [n, 3], spring, normal force, tangential force [p], dissipated J,
+    largest overlap ratio, its particle) without touching the inputs.
+    """
+    force = np.zeros_like(p.force)
+    spring = nb.spring.copy()
+    normal = nb.normal_force.copy()
+    tangential = nb.tangential_force.copy()
+    v, d, r, m = p.eval_velocity, step_velocity, p.radius, p.mass
+    lost, worst, culprit = 0.0, 0.0, -1
+    for i in range(p.position.shape[0]):
+        row = np.zeros(3)
+        row_touched = False
+        for b in range(int(nb.start[i]), int(nb.start[i + 1])):
+            j = int(nb.neighbour[b])
+            dx = p.position[i, 0] - p.position[j, 0]
+            dy = p.position[i, 1] - p.position[j, 1]
+            reach = r[i] + r[j]
+            if dx * dx + dy * dy >= reach * reach:
+                spring[b] = normal[b] = tangential[b] = 0.0
+                continue
+            row_touched = True
+            dist = np.sqrt(dx * dx + dy * dy)
+            overlap = reach - dist
+            nx, ny = dx * (1.0 / dist), dy * (1.0 / dist)
+            if overlap > worst * min(r[i], r[j]):
+                worst = overlap / min(r[i], r[j])
+                culprit = i if r[i] <= r[j] else j
+            dvx, dvy = v[i, 0] - v[j, 0], v[i, 1] - v[j, 1]
+            ddx, ddy = d[i, 0] - d[j, 0], d[i, 1] - d[j, 1]
+            fn, ft, spring[b], loss = contact_force(
+                overlap,
+                dvx * nx + dvy * ny,
+                -dvx * ny + dvy * nx - (r[i] * v[i, 2] + r[j] * v[j, 2]),
+                ddx * nx + ddy * ny,
+                -ddx * ny + ddy * nx - (r[i] * d[i, 2] + r[j] * d[j, 2]),
+                spring[b],
+                tangential[b],
+                m[i] * m[j] / (m[i] + m[j]),
+                material.normal_stiffness,
+                material.tangential_stiffness,
+                material.normal_damping,
+                material.tangential_damping,
+                material.friction_particle_particle,
+                material.clip_normal_force > 0.0,
+                dt,
+            )
+            normal[b], tangential[b] = fn, ft
+            lost += loss
+            fx, fy = fn * nx - ft * ny, fn * ny + ft * nx
+            row += (fx, fy, -r[i] * ft)
+            force[j] -= (fx, fy, r[j] * ft)
+        if row_touched:
+            force[i] += row
+    return force, spring, normal, tangential, lost, worst, culprit
+
+
+@pytest.mark.parametrize("mu_pp", [MU_PP, 0.0])
+def test_blocked_pair_loop_is_bitwise_the_contact_by_contact_loop(dem, mu_pp):
+    """``pair_forces`` gathers the contacts into blocks of CONTACT_BLOCK, runs the contact
+    law over each block on SIMD lanes and adds the forces afterwards. With 300 disks
+    (about 350 contacts: rows straddle the block boundaries) the forces, the pair history,
+    the dissipation and the overlap guard's maximum are bitwise those of a plain loop over
+    the contacts, with friction and without (the version compiled without the tangential
+    part)."""
+    sim = packing(dem, "verlet", columns=30, mu_pp=mu_pp)
+    sim.advance(40)
+    p, nb = sim.particles, sim.neighbours
+    expected = contact_by_contact(p, nb, sim.material, sim.dt, p.velocity)
+    contacts = int(np.count_nonzero(expected[2]))
+    assert contacts > 3 * CONTACT_BLOCK
+    p.force[:] = 0.0
+    lost, worst, culprit = pair_forces(p, nb, sim.material, sim.dt, p.velocity, 0, sim.n)
+    assert np.array_equal(p.force, expected[0])
+    history = (nb.spring, nb.normal_force, nb.tangential_force)
+    for got, want in zip(history, expected[1:4], strict=True):
+        assert np.array_equal(got, want)
+    assert (lost, worst, culprit) == expected[4:]
+    assert (np.count_nonzero(nb.tangential_force) > 100) == (mu_pp > 0.0)
