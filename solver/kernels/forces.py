@@ -251,6 +251,18 @@ def wall_forces(particles, walls, candidates, candidate_start, material, time_st
     Fills ``walls.force`` (normal force the specimen exerts on each wall, N),
     ``walls.tangential_force`` and ``walls.contacts``. Returns (dissipated J, max ratio, i).
     """
+    contacts = (particles, walls, candidates, candidate_start, material, time_step, step_velocity)
+    if material.friction_particle_wall > 0.0:
+        return _wall_forces(*contacts, material.friction_particle_wall)
+    return _wall_forces(*contacts, None)  # the version without the tangential part
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_forces(
+    particles, walls, candidates, candidate_start, material, time_step, step_velocity, friction
+):
+    """:func:`wall_forces` with ``friction`` mu, or None for frictionless walls (numba then
+    compiles a version with mu = 0 as a constant, which leaves the tangential part out)."""
     position = particles.position
     velocity = particles.eval_velocity
     displacement = step_velocity  # mean velocity over the step
@@ -261,7 +273,7 @@ def wall_forces(particles, walls, candidates, candidate_start, material, time_st
     kt = material.tangential_stiffness
     gn = material.normal_damping
     gt = material.tangential_damping
-    friction = material.friction_particle_wall
+    mu = 0.0 if friction is None else friction
     clip = material.clip_normal_force > 0.0
     dissipated = 0.0
     worst = 0.0
@@ -307,7 +319,7 @@ def wall_forces(particles, walls, candidates, candidate_start, material, time_st
                 kt,
                 gn,
                 gt,
-                friction,
+                mu,
                 clip,
                 time_step,
             )
