@@ -23,9 +23,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import dask
 import numpy as np
 import pandas as pd
 
+from pipeline.biaxial import analyse_store
+from pipeline.checks import run_checks
+from pipeline.measures import value_at_first_crossing
 from pipeline.stores import (
     RunRef,
     find_snapshot,
@@ -42,21 +46,6 @@ ID_COLUMNS = ["scenario", "case", "speed", "seed"]
 def force_column(u: float) -> str:
     """Column name of the bottom-wall force at wall displacement ``u`` (m)."""
     return f"F_bottom_u{u * 1e3:.1f}mm_N"
-
-
-def value_at_first_crossing(u: np.ndarray, f: np.ndarray, mark: float) -> float:
-    """``f`` where ``u`` first reaches ``mark``, linearly interpolated; NaN if never."""
-    u = np.asarray(u, dtype=float)
-    f = np.asarray(f, dtype=float)
-    # a wall stopped at u = mark lands there up to the round-off of its summed steps
-    idx = np.nonzero(np.isfinite(u) & (u >= mark * (1.0 - 1e-9)))[0]
-    if idx.size == 0:
-        return float("nan")
-    j = int(idx[0])
-    if j == 0 or not np.isfinite(u[j - 1]) or u[j] == u[j - 1]:
-        return float(f[j])
-    w = (mark - u[j - 1]) / (u[j] - u[j - 1])
-    return float(f[j - 1] + w * (f[j] - f[j - 1]))
 
 
 def membrane_straightness(x: np.ndarray, kind: np.ndarray) -> float:
@@ -140,8 +129,6 @@ def biaxial_record(
     ref: RunRef, residual_fraction: float = 0.2, dilatancy_window: float = 0.01
 ) -> tuple[dict, pd.DataFrame]:
     """(table row, tagged stress-strain curve) of one biaxial run store."""
-    from pipeline.biaxial import analyse_store
-
     curve, summary = analyse_store(ref.path, residual_fraction, dilatancy_window)
     row = _ids(ref)
     row.update(summary)
@@ -168,8 +155,6 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def _compute(tasks: list, threads: int) -> list:
-    import dask
-
     if not tasks:
         return []
     return list(dask.compute(*tasks, scheduler="threads", num_workers=max(1, int(threads))))
@@ -196,10 +181,6 @@ def aggregate(
     summaries and series of compaction and biaxial tests, and the physical checks
     (``pipeline.checks``: equilibrium, containment, lateral stress, friction angle range,
     inertial number, the speed order of the early reaction force)."""
-    import dask
-
-    from pipeline.checks import run_checks
-
     comp = [
         dask.delayed(compaction_record)(parse_run_path(p), snapshot_displacement)
         for p in compaction_stores

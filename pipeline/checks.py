@@ -34,7 +34,7 @@ lateral stress (biaxial shear)
     ``max |sigma3 / p - 1|`` over the shear stage; exact by construction with membranes,
     the side-wall servo's tracking error with walls.
 friction angle
-    ``sin phi`` at the peak and the residual (:mod:`pipeline.biaxial`) in a given range.
+    ``sin phi`` at the peak and the residual (:mod:`pipeline.measures`) in a given range.
 inertial number (biaxial shear)
     ``I = eps_dot d50 sqrt(rho t / p)`` from the measured axial strain rate of the shear
     stage (linear fit of eps_a against time) and the grains' mass-median diameter; a
@@ -47,8 +47,19 @@ import math
 import warnings
 from dataclasses import asdict, dataclass
 
+import dask
 import numpy as np
 import pandas as pd
+
+from pipeline.measures import (
+    SHEAR_STAGE,
+    inertial_number,
+    mass_median_diameter,
+    specimen_summary,
+    stress_strain,
+    value_at_first_crossing,
+)
+from pipeline.stores import open_store, parse_run_path, read_attrs, read_group, read_series
 
 SIDES = ("left", "right", "bottom", "top")
 
@@ -314,8 +325,6 @@ def wall_balance(
 
 def force_at_displacement(records: pd.DataFrame, u: float, side: str = "bottom") -> float:
     """Wall force (N) where the wall's displacement first reaches ``u`` (m), interpolated."""
-    from pipeline.aggregate import value_at_first_crossing
-
     return value_at_first_crossing(
         records[f"wall_{side}_displacement"].to_numpy(dtype=float),
         records[f"wall_{side}_force"].to_numpy(dtype=float),
@@ -397,20 +406,6 @@ def friction_angle(summary: dict, sin_range=SIN_PHI_RANGE) -> list[Check]:
     return out
 
 
-def inertial_number(
-    curve: pd.DataFrame, d50: float, density: float, thickness: float, pressure: float
-) -> float:
-    """Inertial number of the shear stage, ``eps_dot d50 sqrt(rho t / p)`` with ``eps_dot`` the
-    slope of eps_a against time (1/s), ``d50`` m, ``rho`` kg/m^3, ``t`` m, ``p`` N/m."""
-    t = curve["time"].to_numpy(dtype=float)
-    eps = curve["eps_a"].to_numpy(dtype=float)
-    ok = np.isfinite(t) & np.isfinite(eps)
-    if ok.sum() < 2 or np.ptp(t[ok]) == 0:
-        return float("nan")
-    rate = float(np.polyfit(t[ok], eps[ok], 1)[0])
-    return abs(rate) * d50 * math.sqrt(density * thickness / pressure)
-
-
 def inertial_number_check(value: float, limit: float = INERTIAL_LIMIT, store: str = "") -> Check:
     """The inertial number against the quasi-static limit; warns when above it.
 
@@ -434,8 +429,6 @@ def inertial_number_check(value: float, limit: float = INERTIAL_LIMIT, store: st
 def _state_groups(path: str, series: pd.DataFrame | None = None) -> list[tuple[str, dict]]:
     """(name, group) of every snapshot and the final state. A group without wall attrs gets
     the wall lines of the series record nearest its step (NaN = removed wall)."""
-    from pipeline.stores import open_store, read_group
-
     root = open_store(path)
     out = []
     if "snapshots" in root:
@@ -467,8 +460,6 @@ def _scene(attrs: dict) -> dict:
 def compaction_checks(path: str, tolerance: float = TOLERANCE) -> list[Check]:
     """Containment in every snapshot and the final state; wall and membrane balance at the end
     of the last membrane stage (the final state) when the run has one."""
-    from pipeline.stores import read_attrs, read_series
-
     attrs = read_attrs(path)
     series = read_series(path)
     stages = attrs.get("stages") or []
@@ -503,8 +494,6 @@ def speed_checks(paths: list[str], u: float | None = None) -> list[Check]:
     ``u``: m; default a quarter of the stage's stop displacement (0.75 mm of the study's
     3 mm, before the specimen jams at the slowest speed near 1.8 mm).
     """
-    from pipeline.stores import parse_run_path, read_attrs, read_series
-
     by_seed: dict[int, dict[float, str]] = {}
     for p in paths:
         try:
@@ -535,10 +524,6 @@ def biaxial_checks(
     inertial_limit: float = INERTIAL_LIMIT,
 ) -> list[Check]:
     """Containment, lateral stress during shear, friction angles and inertial number."""
-    from pipeline.biaxial import SHEAR_STAGE, specimen_summary, stress_strain
-    from pipeline.scenarios import mass_median_diameter
-    from pipeline.stores import read_attrs, read_series
-
     attrs = read_attrs(path)
     scene = _scene(attrs)
     series = read_series(path)
@@ -576,8 +561,6 @@ def run_checks(
 ) -> pd.DataFrame:
     """Every check of every store, one row per check (columns of :class:`Check`), read with
     dask threads. A store that cannot be checked gives a failed ``error`` row."""
-    import dask
-
     tasks = [dask.delayed(_guarded)(compaction_checks, str(p)) for p in compaction_stores]
     tasks += [dask.delayed(_guarded)(biaxial_checks, str(p)) for p in biaxial_stores]
     with warnings.catch_warnings():

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.measures import mass_median_diameter
+
 SIDES = ("left", "right", "bottom", "top")
 
 
@@ -177,14 +179,6 @@ class CompactedState:
     d50: float
     membranes: bool
     seed: int
-
-
-def mass_median_diameter(radius: np.ndarray) -> float:
-    """Diameter (m) below which half of the 2D mass (area, r**2) lies: the sieve d50 in 2D."""
-    r = np.sort(np.asarray(radius, dtype=float))
-    w = np.cumsum(r**2)
-    w /= w[-1]
-    return float(2.0 * np.interp(0.5, w, r))
 
 
 def compacted_state_from_arrays(

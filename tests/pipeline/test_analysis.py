@@ -11,7 +11,7 @@ import synthetic
 from workflow_helpers import load_config
 
 from pipeline import aggregate as agg
-from pipeline import biaxial, scenarios, targets
+from pipeline import biaxial, measures, scenarios, targets
 from pipeline.figures import study
 
 
@@ -39,9 +39,9 @@ def stores(tmp_path_factory):
 def test_value_at_first_crossing():
     u = np.array([0.0, 1.0, 2.0, 1.0, 3.0])
     f = np.array([0.0, 10.0, 20.0, 10.0, 30.0])
-    assert agg.value_at_first_crossing(u, f, 1.5) == pytest.approx(15.0)
-    assert agg.value_at_first_crossing(u, f, 2.5) == pytest.approx(25.0)
-    assert math.isnan(agg.value_at_first_crossing(u, f, 3.5))
+    assert measures.value_at_first_crossing(u, f, 1.5) == pytest.approx(15.0)
+    assert measures.value_at_first_crossing(u, f, 2.5) == pytest.approx(25.0)
+    assert math.isnan(measures.value_at_first_crossing(u, f, 3.5))
 
 
 def test_membrane_straightness():
@@ -113,18 +113,18 @@ def test_dilatancy_angle_definition():
         eps_v = m * eps_a
         gamma = 2 * eps_a - eps_v
         direct = -np.polyfit(gamma, eps_v, 1)[0]
-        assert math.sin(math.radians(biaxial.dilatancy_angle(m))) == pytest.approx(direct)
+        assert math.sin(math.radians(measures.dilatancy_angle(m))) == pytest.approx(direct)
 
 
 def test_shear_stage_is_found_by_name():
     series = pd.DataFrame({"stage": [0, 0, 1, 1], "step": [0, 10, 20, 30]})
     stages = [{"name": "isotropic", "start_step": 0}, {"name": "shear", "start_step": 20}]
-    assert biaxial.stage_rows(series, stages)["step"].tolist() == [20, 30]
+    assert measures.stage_rows(series, stages)["step"].tolist() == [20, 30]
     no_stage = series.drop(columns="stage")
     stages[1]["end_step"] = 30
-    assert biaxial.stage_rows(no_stage, stages)["step"].tolist() == [20, 30]
+    assert measures.stage_rows(no_stage, stages)["step"].tolist() == [20, 30]
     with pytest.raises(ValueError, match="no stage named 'shear'"):
-        biaxial.stage_rows(series, stages[:1])
+        measures.stage_rows(series, stages[:1])
 
 
 def test_figures_from_synthetic_tables(stores, tmp_path):

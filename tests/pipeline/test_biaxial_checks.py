@@ -23,7 +23,8 @@ import pytest
 from workflow_helpers import load_config
 
 from pipeline import checks, scenarios, targets
-from pipeline.biaxial import analyse_store, stage_rows, stress_strain
+from pipeline.biaxial import analyse_store
+from pipeline.measures import stage_rows, stress_strain
 from pipeline.stores import read_attrs, read_series
 from solver.run import run_scene
 from solver.specimen import generate_specimen, write_specimen_store
@@ -155,7 +156,7 @@ def test_biaxial_analysis_records_the_inertial_number(biaxial):
     inertial number of the shear stage.
 
     Fails at the time of writing (reported): nothing in the solver, the store or
-    pipeline/biaxial.py records I; ``pipeline.checks.inertial_number`` computes it (eps_dot
+    pipeline/biaxial.py records I; ``pipeline.measures.inertial_number`` computes it (eps_dot
     from a fit of eps_a against time, d50 from the final grains).
     """
     _, summary = analyse_store(biaxial["membrane"])

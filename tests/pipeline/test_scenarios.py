@@ -9,7 +9,7 @@ import pytest
 import synthetic
 from workflow_helpers import load_config
 
-from pipeline import scenarios, targets
+from pipeline import measures, scenarios, targets
 
 CONFIGS = ["config.yaml", "quick.yaml"]
 
@@ -162,5 +162,5 @@ def test_biaxial_box_with_membranes_encloses_every_particle(tmp_path, study_conf
 
 def test_mass_median_diameter():
     r = np.array([1.0, 1.0, 1.0, 3.0])  # areas 1, 1, 1, 9: half the area lies below r = 3
-    assert 2.0 <= scenarios.mass_median_diameter(r) <= 6.0
-    assert scenarios.mass_median_diameter(np.full(10, 0.5e-3)) == pytest.approx(1.0e-3)
+    assert 2.0 <= measures.mass_median_diameter(r) <= 6.0
+    assert measures.mass_median_diameter(np.full(10, 0.5e-3)) == pytest.approx(1.0e-3)
