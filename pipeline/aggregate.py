@@ -33,10 +33,10 @@ from pipeline.measures import value_at_first_crossing
 from pipeline.stores import (
     RunRef,
     find_snapshot,
-    parse_run_path,
     read_attrs,
     read_group,
     read_series,
+    run_refs,
 )
 
 U_MARKS = (0.5e-3, 1.0e-3, 1.5e-3, 1.8e-3, 2.5e-3, 3.0e-3)  # m
@@ -176,18 +176,21 @@ def aggregate(
     snapshot_displacement: float = 1.0e-3,
     residual_fraction: float = 0.2,
     dilatancy_window: float = 0.01,
+    runs: list[dict] | None = None,
 ) -> dict[str, pd.DataFrame]:
     """Every table (keyed by file stem) from the run stores, read with dask threads: runs,
     summaries and series of compaction and biaxial tests, and the physical checks
     (``pipeline.checks``: equilibrium, containment, lateral stress, friction angle range,
-    inertial number, the speed order of the early reaction force)."""
-    comp = [
-        dask.delayed(compaction_record)(parse_run_path(p), snapshot_displacement)
-        for p in compaction_stores
-    ]
+    inertial number, the speed order of the early reaction force).
+
+    ``runs``: what each store stands for (rows path, scenario, case, speed, seed of the case
+    table, ``pipeline.targets.run_table``); a store not listed there is described by its
+    path and scene (``pipeline.stores.parse_run_path``)."""
+    comp_refs = run_refs(compaction_stores, runs)
+    comp = [dask.delayed(compaction_record)(r, snapshot_displacement) for r in comp_refs]
     biax = [
-        dask.delayed(biaxial_record)(parse_run_path(p), residual_fraction, dilatancy_window)
-        for p in biaxial_stores
+        dask.delayed(biaxial_record)(r, residual_fraction, dilatancy_window)
+        for r in run_refs(biaxial_stores, runs)
     ]
     results = _compute(comp + biax, threads)
     comp_rows, comp_series = _frames(results[: len(comp)])
@@ -199,7 +202,7 @@ def aggregate(
         "biaxial_runs": biax_rows,
         "biaxial_summary": summarise(biax_rows),
         "biaxial_series": biax_series,
-        "physical_checks": run_checks(compaction_stores, biaxial_stores, threads),
+        "physical_checks": run_checks(compaction_stores, biaxial_stores, threads, comp_refs),
     }
 
 

@@ -59,9 +59,15 @@ from pipeline.measures import (
     stress_strain,
     value_at_first_crossing,
 )
-from pipeline.stores import open_store, parse_run_path, read_attrs, read_group, read_series
-
-SIDES = ("left", "right", "bottom", "top")
+from pipeline.stores import (
+    RunRef,
+    open_store,
+    parse_run_path,
+    read_attrs,
+    read_group,
+    read_series,
+)
+from solver.store import SIDES
 
 TOLERANCE = 0.02  # relative, equilibrium and lateral stress
 INERTIAL_LIMIT = 1.0e-3  # STUDY section 4: quasi-static shear
@@ -486,22 +492,26 @@ def compaction_checks(path: str, tolerance: float = TOLERANCE) -> list[Check]:
     return checks
 
 
-def speed_checks(paths: list[str], u: float | None = None) -> list[Check]:
-    """Speed effect over the scenario-1 stores of each seed (``.../walls/v{speed}/seed{N}.zarr``):
-    the mean bottom-wall force over the displacement 0 .. ``u`` (:func:`mean_force`) grows
-    with the speed.
+def speed_checks(paths: list, u: float | None = None) -> list[Check]:
+    """Speed effect over the scenario-1 stores of each seed: the mean bottom-wall force over
+    the displacement 0 .. ``u`` (:func:`mean_force`) grows with the speed.
 
-    ``u``: m; default a quarter of the stage's stop displacement (0.75 mm of the study's
-    3 mm, before the specimen jams at the slowest speed near 1.8 mm).
+    ``paths``: store paths (``.../walls/v{speed}/seed{N}.zarr``, the speed read from each
+    store's scene) or :class:`pipeline.stores.RunRef`; ``u``: m; default a quarter of the
+    stage's stop displacement (0.75 mm of the study's 3 mm, before the specimen jams at the
+    slowest speed near 1.8 mm).
     """
     by_seed: dict[int, dict[float, str]] = {}
     for p in paths:
-        try:
-            ref = parse_run_path(p)
-        except ValueError:  # not laid out as .../scenario/case/seedN.zarr
-            continue
+        if isinstance(p, RunRef):
+            ref = p
+        else:
+            try:
+                ref = parse_run_path(p)
+            except ValueError:  # not laid out as .../scenario/case/seedN.zarr
+                continue
         if ref.scenario == "walls" and np.isfinite(ref.speed):
-            by_seed.setdefault(ref.seed, {})[ref.speed] = p
+            by_seed.setdefault(ref.seed, {})[ref.speed] = ref.path
     out = []
     for seed, runs in sorted(by_seed.items()):
         if len(runs) < 2:
@@ -557,10 +567,15 @@ def _guarded(function, path: str) -> list[Check]:
 
 
 def run_checks(
-    compaction_stores: list[str], biaxial_stores: list[str], threads: int = 1
+    compaction_stores: list[str],
+    biaxial_stores: list[str],
+    threads: int = 1,
+    compaction_refs: list[RunRef] | None = None,
 ) -> pd.DataFrame:
     """Every check of every store, one row per check (columns of :class:`Check`), read with
-    dask threads. A store that cannot be checked gives a failed ``error`` row."""
+    dask threads. A store that cannot be checked gives a failed ``error`` row.
+    ``compaction_refs``: what the compaction stores stand for (for the speed effect; else
+    read from their paths and scenes)."""
     tasks = [dask.delayed(_guarded)(compaction_checks, str(p)) for p in compaction_stores]
     tasks += [dask.delayed(_guarded)(biaxial_checks, str(p)) for p in biaxial_stores]
     with warnings.catch_warnings():
@@ -568,7 +583,8 @@ def run_checks(
         results = list(dask.compute(*tasks, scheduler="threads", num_workers=max(1, threads)))
     rows = [c.row() for checks in results for c in checks]
     try:
-        rows += [c.row() for c in speed_checks([str(p) for p in compaction_stores])]
+        refs = compaction_refs or [str(p) for p in compaction_stores]
+        rows += [c.row() for c in speed_checks(refs)]
     except Exception as exc:  # noqa: BLE001
         rows.append(Check("error", False, float("nan"), 0.0, f"speed checks: {exc}").row())
     return pd.DataFrame(rows, columns=list(Check.__dataclass_fields__))

@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.measures import mass_median_diameter
-
-SIDES = ("left", "right", "bottom", "top")
+from pipeline.stores import open_store
+from solver.store import SIDES
 
 
 def _f(x) -> float:
@@ -213,9 +213,7 @@ def compacted_state_from_arrays(
 def read_compacted_state(store: str) -> CompactedState:
     """Read :class:`CompactedState` from a compacted run store (docs/store.md): the last values
     of ``series/wall_<side>_position`` and the ``final`` arrays x, radius, kind."""
-    import zarr
-
-    root = zarr.open_group(str(store), mode="r")
+    root = open_store(store)
     series = root["series"]
     walls = {}
     for side in SIDES:

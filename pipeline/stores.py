@@ -1,29 +1,21 @@
 """Reading run and specimen stores (docs/store.md) into numpy arrays and pandas frames.
 
-Read-only; the layout itself belongs to the solver (``solver/store.py``).
+Read-only, and the pipeline's one module that opens a store; the layout itself, with the
+names of its arrays, belongs to the solver (``solver/store.py``).
 """
 
 from __future__ import annotations
 
+import math
+import os
 import re
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+import zarr
 
-SNAPSHOT_ARRAYS = (
-    "x",
-    "y",
-    "radius",
-    "vx",
-    "vy",
-    "omega",
-    "kind",
-    "contact_i",
-    "contact_j",
-    "contact_normal_force",
-    "contact_tangential_force",
-)
+from solver.store import SIDES
 
 
 @dataclass(frozen=True)
@@ -44,19 +36,38 @@ _RUN_PATH = re.compile(
 
 
 def parse_run_path(path: str) -> RunRef:
-    """:class:`RunRef` from a path ``.../{scenario}/{case}/seed{seed}.zarr``."""
+    """:class:`RunRef` of a store at ``.../{scenario}/{case}/seed{seed}.zarr``: scenario, case
+    and seed from that layout, the wall speed from the store's scene (:func:`compaction_speed`).
+    The workflow passes its runs from the case table instead (``pipeline.targets.run_table``)."""
     m = _RUN_PATH.search(str(path))
     if m is None:
         raise ValueError(f"not a run store path .../scenario/case/seedN.zarr: {path}")
-    case = m["case"]
-    speed = float(case[1:]) if case.startswith("v") else float("nan")
-    return RunRef(str(path), m["scenario"], case, speed, int(m["seed"]))
+    return RunRef(str(path), m["scenario"], m["case"], compaction_speed(path), int(m["seed"]))
+
+
+def compaction_speed(path: str) -> float:
+    """Wall speed (m/s) of the compaction behind a run store, from its scene attributes: the
+    bottom wall's velocity in the first stage called ``walls``; for a biaxial test, that of
+    the compacted store its particles come from. NaN without such a stage (scenario 2)."""
+    scene = read_attrs(path).get("scene") or {}
+    for stage in scene.get("stages", []):
+        if stage.get("name") == "walls":
+            return float(stage["walls"]["bottom"]["velocity"])
+    source = (scene.get("particles") or {}).get("store")
+    if source and os.path.abspath(source) != os.path.abspath(path) and os.path.exists(source):
+        return compaction_speed(source)
+    return math.nan
+
+
+def run_refs(paths: list[str], runs: list[dict] | None = None) -> list[RunRef]:
+    """A :class:`RunRef` for each store path: from ``runs`` (rows path, scenario, case, speed,
+    seed of the case table) where the path is listed there, else :func:`parse_run_path`."""
+    table = {str(r["path"]): RunRef(**r) for r in runs or []}
+    return [table.get(str(p)) or parse_run_path(p) for p in paths]
 
 
 def open_store(path: str):
     """Open a zarr v3 store read-only."""
-    import zarr
-
     return zarr.open_group(str(path), mode="r")
 
 
@@ -101,7 +112,7 @@ def find_snapshot(path: str, displacement: float, rtol: float = 1e-6) -> str | N
 def last_wall_positions(series: pd.DataFrame) -> dict:
     """Last recorded position (m) of each wall; NaN where a membrane replaced it."""
     out = {}
-    for side in ("left", "right", "bottom", "top"):
+    for side in SIDES:
         col = f"wall_{side}_position"
         out[side] = float(series[col].iloc[-1]) if col in series and len(series) else np.nan
     return out

@@ -119,6 +119,27 @@ def biaxial_stores(config: dict) -> list[str]:
     ]
 
 
+def run_table(config: dict) -> list[dict]:
+    """What every compaction and biaxial run store stands for, from the case table: rows
+    ``path, scenario, case, speed`` (wall speed in m/s, NaN for membrane) ``, seed``."""
+    rows = []
+    for path_of, cases in ((compaction_path, compaction_cases), (biaxial_path, biaxial_cases)):
+        for c in cases(config):
+            speed = float("nan") if c.speed is None else float(c.speed)
+            for s in config["seeds"]:
+                path = path_of(config, c.scenario, c.case, s)
+                rows.append(
+                    {
+                        "path": path,
+                        "scenario": c.scenario,
+                        "case": c.case,
+                        "speed": speed,
+                        "seed": int(s),
+                    }
+                )
+    return rows
+
+
 def table_paths(config: dict) -> dict[str, str]:
     """The aggregate tables, by file name."""
     root = results_dir(config)

@@ -16,6 +16,8 @@ import jsonschema
 import numpy as np
 import yaml
 
+from .store import open_run
+
 SCHEMA_PATH = Path(__file__).with_name("scene.schema.json")
 
 
@@ -103,8 +105,6 @@ WALL_DEFAULTS = {
     "servo_max_speed": 0.05,
 }
 
-SIDES = ("left", "right", "bottom", "top")
-
 
 def load_scene(scene):
     """Validate a scene (dict or path) and return a copy with every default filled in."""
@@ -181,12 +181,10 @@ def load_particles(scene):
     """
     spec = scene["particles"]
     if "store" in spec:
-        import zarr
-
         path = spec["store"]
         if not os.path.exists(path):
             raise SceneError(f"scene field 'particles.store': no store at {path}")
-        root = zarr.open_group(path, mode="r")
+        root = open_run(path)
         group = root[spec["group"]] if "group" in spec else root
         data = {
             key: np.asarray(group[key][:], dtype=np.float64)

@@ -22,15 +22,14 @@ All velocities of a generated specimen are zero (the store holds no velocity arr
 The area fraction is the disk area sum(pi r^2) over the full box area (walls' lines).
 
 API: ``generate_specimen``, ``write_specimen_store``, ``read_specimen_store``; CLI:
-``python -m solver.specimen --seed 0 --n 2658 OUT.zarr [--figures DIR]``.
+``python -m solver.specimen --seed 0 --n 2658 OUT.zarr`` (Figs 3 and 4 of the store:
+``python -m pipeline specimen-figures OUT.zarr DIR``).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
-import shutil
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -47,6 +46,11 @@ from solver.grading import (
     parse_grading,
     sample_radii,
     size_classes,
+)
+from solver.store import (
+    SPECIMEN_ARRAYS,
+    read_specimen_arrays,
+    write_particle_store,
 )
 
 __all__ = [
@@ -646,63 +650,38 @@ def generate_specimen(
 # ----------------------------------------------------------------------------------------------
 # store (docs/store.md, "Specimen store")
 
-_ARRAYS = ("x", "y", "radius", "mass")
-
 
 def write_specimen_store(path, specimen: Specimen) -> Path:
     """Write ``specimen`` as a zarr v3 store at ``path`` (float64 arrays x, y, radius, mass in
     SI; attrs seed, grading, scale_factor, radius_range, box, area_fraction, class_counts,
     method, versions, plus n, wall_gap, density, thickness). Written under a temporary sibling
     name and renamed when complete, so a reader never sees half a store. Returns the path."""
-    import zarr
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    root = zarr.open_group(str(tmp), mode="w", zarr_format=3)
-    for name in _ARRAYS:
-        data = np.ascontiguousarray(getattr(specimen, name), dtype=np.float64)
-        root.create_array(name, data=data, chunks=(max(data.size, 1),))
     grading = specimen.grading
-    root.attrs.update(
-        {
-            "seed": int(specimen.seed),
-            "n": specimen.n,
-            "grading": {
-                "diameter": list(grading["diameter"]),
-                "percent_passing": list(grading["percent_passing"]),
-            },
-            "scale_factor": specimen.scale_factor,
-            "radius_range": specimen.radius_range,
-            "box": dict(specimen.box),
-            "wall_gap": float(specimen.wall_gap),
-            "density": float(specimen.density),
-            "thickness": float(specimen.thickness),
-            "area_fraction": float(specimen.area_fraction),
-            "class_counts": specimen.class_counts,
-            "method": specimen.method,
-            "versions": specimen.versions,
-        }
-    )
-    if path.exists():
-        old = path.with_name(f".{path.name}.old-{os.getpid()}")
-        os.replace(path, old)
-        os.replace(tmp, path)
-        shutil.rmtree(old)
-    else:
-        os.replace(tmp, path)
-    return path
+    attrs = {
+        "seed": int(specimen.seed),
+        "n": specimen.n,
+        "grading": {
+            "diameter": list(grading["diameter"]),
+            "percent_passing": list(grading["percent_passing"]),
+        },
+        "scale_factor": specimen.scale_factor,
+        "radius_range": specimen.radius_range,
+        "box": dict(specimen.box),
+        "wall_gap": float(specimen.wall_gap),
+        "density": float(specimen.density),
+        "thickness": float(specimen.thickness),
+        "area_fraction": float(specimen.area_fraction),
+        "class_counts": specimen.class_counts,
+        "method": specimen.method,
+        "versions": specimen.versions,
+    }
+    arrays = {name: getattr(specimen, name) for name in SPECIMEN_ARRAYS}
+    return write_particle_store(path, arrays, attrs)
 
 
 def read_specimen_store(path) -> Specimen:
     """Read a specimen store written by ``write_specimen_store``."""
-    import zarr
-
-    root = zarr.open_group(str(path), mode="r")
-    attrs = dict(root.attrs)
-    arrays = {name: np.asarray(root[name][:], dtype=np.float64) for name in _ARRAYS}
+    arrays, attrs = read_specimen_arrays(path)
     grading = dict(attrs["grading"])
     grading["scale_factor"] = attrs["scale_factor"]
     grading["radius_range"] = list(attrs["radius_range"])
@@ -754,7 +733,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--wall-gap", type=float, default=DEFAULT_WALL_GAP, help="gap to the walls, m (1e-5)"
     )
-    parser.add_argument("--figures", type=Path, default=None, help="write Fig 3 and 4 here")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     try:
@@ -766,11 +744,6 @@ def main(argv: list[str] | None = None) -> int:
     write_specimen_store(args.out, specimen)
     print(format_summary(specimen))
     print(f"generated in {elapsed:.2f} s, written to {args.out}")
-    if args.figures is not None:
-        from pipeline.figures.specimen import save_specimen_figures
-
-        for figure_path in save_specimen_figures(specimen, args.figures):
-            print(f"figure {figure_path}")
     return 0
 
 

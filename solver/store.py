@@ -1,17 +1,67 @@
-"""The zarr v3 layout of a run store, in one place (documented in docs/store.md).
+"""The zarr v3 layout of the stores, in one place (documented in docs/store.md): run stores
+and specimen stores, and the names of their arrays. The only module of the solver that opens
+a zarr group; the pipeline reads stores through ``pipeline/stores.py``.
 
 Series are buffered in memory and appended in chunks; snapshots and the final state are
 groups of arrays; the checkpoint lives in two alternating slots so that a kill during a
-checkpoint write leaves the previous one intact.
+checkpoint write leaves the previous one intact. A specimen store is written under a
+temporary sibling name and renamed when complete.
 """
 
 import os
 import shutil
+from pathlib import Path
 
 import numpy as np
 import zarr
 
 SERIES_CHUNK = 4096
+
+# the order of the four walls in every wall list of a store (attrs ``walls``, ``walls_active``)
+SIDES = ("left", "right", "bottom", "top")
+
+# arrays of a specimen store (float64, SI: m, m, m, kg)
+SPECIMEN_ARRAYS = ("x", "y", "radius", "mass")
+# arrays of a state group (a snapshot or ``final``); membrane runs add ``rest_length``
+STATE_ARRAYS = (
+    "x",
+    "y",
+    "angle",
+    "radius",
+    "vx",
+    "vy",
+    "omega",
+    "kind",
+    "contact_i",
+    "contact_j",
+    "contact_normal_force",
+    "contact_tangential_force",
+)
+# the state arrays that hold the mechanics: finite in every sound state
+STATE_FLOAT_ARRAYS = (
+    "x",
+    "y",
+    "radius",
+    "vx",
+    "vy",
+    "omega",
+    "contact_normal_force",
+    "contact_tangential_force",
+)
+# series recorded by every run (the wall, membrane and pressure series depend on the scene)
+CORE_SERIES = (
+    "time",
+    "step",
+    "kinetic_translational",
+    "kinetic_rotational",
+    "elastic_energy",
+    "work_external",
+    "dissipated",
+    "coordination_number",
+    "max_contact_force",
+    "max_overlap_ratio",
+    "area_fraction",
+)
 
 
 def _write_array(group, name, values):
@@ -143,8 +193,8 @@ class RunStore:
 
 
 def open_run(path):
-    """Open a run store for reading (zarr group)."""
-    return zarr.open_group(path, mode="r")
+    """Open a run store or a specimen store for reading (zarr group)."""
+    return zarr.open_group(str(path), mode="r")
 
 
 def read_series(path):
@@ -152,3 +202,38 @@ def read_series(path):
     root = open_run(path)
     series = root["series"]
     return {key: series[key][...] for key in series.array_keys()}
+
+
+# -- specimen stores ------------------------------------------------------------------------
+def write_particle_store(path, arrays, attrs=None):
+    """Write a store of particle arrays (``arrays``: name -> values, written as float64, one
+    chunk each) with root attributes ``attrs``: a specimen store, or any store a scene's
+    ``particles.store`` can load. Written under a temporary sibling name and renamed when
+    complete, so a reader never sees half a store. Returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    root = zarr.open_group(str(tmp), mode="w", zarr_format=3)
+    for name, values in arrays.items():
+        data = np.ascontiguousarray(values, dtype=np.float64)
+        root.create_array(name, data=data, chunks=(max(data.size, 1),))
+    if attrs:
+        root.attrs.update(attrs)
+    if path.exists():
+        old = path.with_name(f".{path.name}.old-{os.getpid()}")
+        os.replace(path, old)
+        os.replace(tmp, path)
+        shutil.rmtree(old)
+    else:
+        os.replace(tmp, path)
+    return path
+
+
+def read_specimen_arrays(path):
+    """(arrays, attrs) of a specimen store: the ``SPECIMEN_ARRAYS`` as float64 and the root
+    attributes."""
+    root = open_run(path)
+    arrays = {name: np.asarray(root[name][:], dtype=np.float64) for name in SPECIMEN_ARRAYS}
+    return arrays, dict(root.attrs)

@@ -126,6 +126,7 @@ def aggregate_params(wildcards):
         "snapshot_displacement": float(config["figures"]["network_displacement"]),
         "analysis": dict(config["biaxial"]["analysis"]),
         "thickness": float(config["material"]["thickness"]),
+        "runs": targets.run_table(config),
     }
 
 

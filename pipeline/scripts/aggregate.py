@@ -15,6 +15,7 @@ tables = aggregate(
     snapshot_displacement=params["snapshot_displacement"],
     residual_fraction=params["analysis"]["residual_fraction"],
     dilatancy_window=params["analysis"]["dilatancy_window"],
+    runs=params["runs"],
 )
 write_tables(tables, dict(snakemake.output.items()))  # noqa: F821
 

@@ -357,16 +357,13 @@ def test_store_round_trip(tmp_path):
     assert back.class_counts == s.class_counts
 
 
-def test_cli_writes_store_and_figures(tmp_path, capsys):
+def test_cli_writes_store(tmp_path, capsys):
     out = tmp_path / "seed4.zarr"
-    figures = tmp_path / "figures"
-    assert main(["--seed", "4", "--n", "80", str(out), "--figures", str(figures)]) == 0
+    assert main(["--seed", "4", "--n", "80", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "area fraction" in printed
     assert "count" in printed
     assert read_specimen_store(out).n == 80
-    assert (figures / "fig03_size_distribution.png").stat().st_size > 0
-    assert (figures / "fig04_initial_arrangement.png").stat().st_size > 0
 
 
 def test_cli_reports_impossible_specimen(tmp_path, capsys):

@@ -1,0 +1,30 @@
+"""Command line of the pipeline library: ``python -m pipeline specimen-figures STORE DIR``
+writes the paper's Fig 3 (size distribution) and Fig 4 (initial arrangement) of a specimen
+store (made by ``python -m solver.specimen``) into ``DIR``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from pipeline.figures.specimen import save_specimen_figures
+from solver.specimen import read_specimen_store
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv`` and run the command; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    figures = sub.add_parser("specimen-figures", help="Figs 3 and 4 of a specimen store")
+    figures.add_argument("store", help="specimen store (zarr), e.g. seed0.zarr")
+    figures.add_argument("directory", help="folder for fig03_*.png and fig04_*.png")
+    figures.add_argument("--dpi", type=int, default=200, help="resolution (default 200)")
+    args = parser.parse_args(argv)
+    specimen = read_specimen_store(args.store)
+    for path in save_specimen_figures(specimen, args.directory, dpi=args.dpi):
+        print(f"figure {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
