@@ -26,17 +26,23 @@ biaxial test (on every compacted store)
     with ``d50`` the mass-median (2D: area-weighted) grain diameter of the compacted specimen
     and ``H`` its height.
 
+The scenes of the numerics studies are here too (end of the module): the microscopic tests,
+the accuracy compaction and the stability cells.
+
 The functions return plain dicts (JSON/YAML-serialisable: floats, ints, lists, str).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from pipeline.measures import mass_median_diameter
+from pipeline.numerics.theory import integrator_scene
 from pipeline.stores import open_store
+from solver.scene import critical_time_step, load_particles, load_scene
 from solver.store import SIDES
 
 
@@ -71,20 +77,10 @@ def _base_scene(config: dict, seed: int, particles: dict, box: dict, record: dic
     integrator = {"name": num["integrator"]["name"]}
     if integrator["name"] == "gear5" and "alpha0" in num["integrator"]:
         integrator["alpha0"] = _f(num["integrator"]["alpha0"])
-    mat = config["material"]
     scene = {
         "seed": int(seed),
         "particles": particles,
-        "material": {
-            "density": _f(mat["density"]),
-            "thickness": _f(mat["thickness"]),
-            "normal_stiffness": _f(mat["normal_stiffness"]),
-            "tangential_stiffness": _f(mat["tangential_stiffness"]),
-            "normal_damping": _f(mat["normal_damping"]),
-            "tangential_damping": _f(mat["tangential_damping"]),
-            "friction": {k: _f(v) for k, v in mat["friction"].items()},
-            "clip_normal_force": bool(mat["clip_normal_force"]),
-        },
+        "material": material_block(config),
         "box": {k: _f(box[k]) for k in SIDES},
         "gravity": [0.0, 0.0],
         "membrane": {k: _f(v) for k, v in config["membrane"].items()},
@@ -92,7 +88,7 @@ def _base_scene(config: dict, seed: int, particles: dict, box: dict, record: dic
         "time_step": _f(num["time_step"]),
         "allow_large_time_step": bool(num["allow_large_time_step"]),
         "neighbour": {"skin": _f(num["neighbour_skin"])},
-        "guards": {k: _f(v) for k, v in num["guards"].items()},
+        "guards": _guards(config),
         "record": record,
         "checkpoint": {"every_steps": int(num["checkpoint_every_steps"])},
     }
@@ -292,3 +288,216 @@ def biaxial_scene(config: dict, scenario: str, compacted_store: str) -> dict:
     """
     state = read_compacted_state(compacted_store)
     return biaxial_scene_from_state(config, scenario, compacted_store, state)
+
+
+# ---- the scenes of the numerics studies (pipeline/numerics, docs/numerics.md) --------------
+
+
+def material_block(config: dict, **override) -> dict:
+    """The scene's ``material`` block from ``config['material']`` (Table 1: kg/m^3, m, N/m,
+    1/s), with the keys of ``override`` replaced."""
+    mat = config["material"]
+    out = {
+        "density": _f(mat["density"]),
+        "thickness": _f(mat["thickness"]),
+        "normal_stiffness": _f(mat["normal_stiffness"]),
+        "tangential_stiffness": _f(mat["tangential_stiffness"]),
+        "normal_damping": _f(mat["normal_damping"]),
+        "tangential_damping": _f(mat["tangential_damping"]),
+        "friction": {k: _f(v) for k, v in mat["friction"].items()},
+        "clip_normal_force": bool(mat["clip_normal_force"]),
+    }
+    out.update(override)
+    return out
+
+
+def free_scene(material: dict, particles: dict, box: dict, integrator: str, dt: float) -> dict:
+    """Scene of the numerics' microscopic tests: free bodies (no gravity by default, no walls
+    moving) with ``material``, inline ``particles`` and ``box`` (m), the integrator label and
+    time step ``dt`` (s); one stage of 1 s, loose guards (the test stops itself)."""
+    return {
+        "name": "micro",
+        "particles": particles,
+        "material": material,
+        "box": box,
+        "integrator": integrator_scene(integrator),
+        "time_step": float(dt),
+        "allow_large_time_step": True,
+        "progress": "none",
+        "guards": {"max_overlap_fraction": 0.9, "energy_growth_fraction": 100.0},
+        "stages": [{"name": "free", "stop": {"time": 1.0}}],
+    }
+
+
+def accuracy_geometry(config: dict) -> dict:
+    """Box and wall displacement of the accuracy specimen: the study's box and displacement
+    scaled by sqrt(n / specimen.n), so that the area fraction and strains stay the study's."""
+    macro = config["numerics_study"]["accuracy"]["macro"]
+    scale = math.sqrt(int(macro["n"]) / int(config["specimen"]["n"]))
+    box = config["specimen"]["box"]
+    x0, y0 = float(box["left"]), float(box["bottom"])
+    return {
+        "scale": scale,
+        "box": {
+            "left": x0,
+            "right": x0 + scale * (float(box["right"]) - x0),
+            "bottom": y0,
+            "top": y0 + scale * (float(box["top"]) - y0),
+        },
+        "displacement": scale * float(config["scenarios"]["walls"]["displacement"]),
+    }
+
+
+def _guards(config: dict) -> dict:
+    """The scene's ``guards`` block from ``config['numerics']['guards']``."""
+    return {k: float(v) for k, v in config["numerics"]["guards"].items()}
+
+
+def accuracy_scene(
+    config: dict, specimen_store: str, integrator: str, dt: float, seed: int
+) -> dict:
+    """Scenario-1 scene of the accuracy study: the four walls inward at ``macro.speed`` to
+    the scaled displacement; ``macro.records`` records at the same simulated times for every
+    time step (as nearly as an integer step count allows)."""
+    macro = config["numerics_study"]["accuracy"]["macro"]
+    geo = accuracy_geometry(config)
+    speed = float(macro["speed"])
+    u = geo["displacement"]
+    duration = u / speed
+    every = max(1, int(round(duration / (int(macro["records"]) * dt))))
+    wall = {"mode": "velocity", "velocity": speed, "max_displacement": u}
+    return {
+        "name": f"accuracy {integrator} dt={dt:.4g} seed{seed}",
+        "seed": int(seed),
+        "particles": {"store": str(specimen_store)},
+        "material": material_block(config),
+        "box": geo["box"],
+        "gravity": [0.0, 0.0],
+        "integrator": integrator_scene(integrator),
+        "time_step": float(dt),
+        "allow_large_time_step": True,
+        "progress": "none",
+        "neighbour": {"skin": float(config["numerics"]["neighbour_skin"])},
+        "guards": _guards(config),
+        "record": {"every_steps": every, "snapshot_stage_ends": False},
+        "checkpoint": {"every_steps": 1_000_000_000},
+        "stages": [
+            {
+                "name": "walls",
+                "walls": {s: dict(wall) for s in SIDES},
+                "stop": {"displacement": u, "wall": "bottom"},
+            }
+        ],
+    }
+
+
+def scene_dt_c(scene: dict) -> float:
+    """The solver's critical time step of a scene [s] (``solver.scene.critical_time_step``)."""
+    sc = load_scene(scene)
+    data = load_particles(sc)
+    return critical_time_step(sc, data["radius"], data["kind"])[0]
+
+
+def _smallest_pair_omega(material: dict, radius: np.ndarray) -> float:
+    r = np.sort(radius)
+    m1 = material["density"] * math.pi * r[0] ** 2 * material["thickness"]
+    m2 = material["density"] * math.pi * r[1] ** 2 * material["thickness"]
+    return math.sqrt(material["normal_stiffness"] * (m1 + m2) / (m1 * m2))
+
+
+def stability_scene(
+    config: dict, case_name: str, case: dict, specimen: dict, integrator: str, fraction: float
+) -> dict:
+    """Scene of one stability cell: the case's variation, at dt = ``fraction`` dt_c.
+
+    Grain cases: stage ``compact`` (four walls inward at the case's speed to the study's
+    displacement scaled with the box), then ``hold`` (walls fixed) for max(hold_time,
+    hold_steps dt). Membrane cases: side walls replaced by membranes at once, the pressure of
+    scenario 2 ramped in ``ramp_time`` on membranes and force-controlled top and bottom walls,
+    then held for max(hold_time, hold_steps dt). dt_c is the solver's (it accounts for the
+    membrane chain and membrane particles).
+    """
+    st = config["numerics_study"]["stability"]
+    mat = material_block(config)
+    factor = float(case.get("stiffness_factor", 1.0))
+    mat["normal_stiffness"] *= factor
+    mat["tangential_stiffness"] *= factor
+    if "friction" in case:
+        mu = float(case["friction"])
+        mat["friction"] = {
+            k: mu for k in ("particle_particle", "particle_wall", "particle_membrane")
+        }
+    if "damping_ratio" in case:
+        # gamma = 2 zeta omega0 of the stiffest normal contact (the two smallest grains)
+        gamma = 2.0 * float(case["damping_ratio"]) * _smallest_pair_omega(mat, specimen["radius"])
+        mat["normal_damping"] = gamma
+        mat["tangential_damping"] = gamma
+    membrane = {k: float(v) for k, v in config["membrane"].items()}
+    membrane["bond_stiffness"] *= float(case.get("bond_stiffness_factor", 1.0))
+    membrane["density"] *= float(case.get("membrane_density_factor", 1.0))
+    box = dict(specimen["box"])
+    width0 = float(config["specimen"]["box"]["right"]) - float(config["specimen"]["box"]["left"])
+    u = float(config["scenarios"]["walls"]["displacement"]) * (box["right"] - box["left"]) / width0
+    u *= float(case.get("displacement_factor", 1.0))
+    speed = float(case.get("speed", st["speed"]))
+    scene = {
+        "name": f"stability {case_name} {integrator} dt={fraction:g}dt_c",
+        "seed": int(st["seed"]),
+        "particles": {
+            "x": [float(v) for v in specimen["x"]],
+            "y": [float(v) for v in specimen["y"]],
+            "radius": [float(v) for v in specimen["radius"]],
+        },
+        "material": mat,
+        "box": box,
+        "gravity": [0.0, 0.0],
+        "membrane": membrane,
+        "integrator": integrator_scene(integrator),
+        "time_step": 1.0e-7,
+        "allow_large_time_step": True,
+        "progress": "none",
+        "neighbour": {"skin": float(config["numerics"]["neighbour_skin"])},
+        "guards": _guards(config),
+        "record": {"every_steps": 1, "snapshot_stage_ends": False},
+        "checkpoint": {"every_steps": 1_000_000_000},
+    }
+    if case.get("membrane"):
+        sc2 = config["scenarios"]["membrane"]
+        servo = {
+            "mode": "force",
+            "servo_time": float(config["servo"]["time"]),
+            "servo_max_speed": float(config["servo"]["max_speed"]),
+        }
+        ramp = float(st["ramp_time"])
+        scene["stages"] = [
+            {
+                "name": "membrane",
+                "membranes": True,
+                "pressure": {"time": [0.0, ramp], "value": [0.0, float(sc2["pressure"])]},
+                "walls": {"bottom": dict(servo), "top": dict(servo)},
+                "stop": {"time": ramp + 1.0},  # set below, once dt is known
+            }
+        ]
+        load_time = ramp
+    else:
+        wall = {"mode": "velocity", "velocity": speed, "max_displacement": u}
+        scene["stages"] = [
+            {
+                "name": "compact",
+                "walls": {s: dict(wall) for s in SIDES},
+                "stop": {"displacement": u, "wall": "bottom"},
+            },
+            {"name": "hold", "walls": {s: {"mode": "fixed"} for s in SIDES}, "stop": {"time": 1.0}},
+        ]
+        load_time = u / speed
+    dt_c = scene_dt_c(scene)
+    dt = float(fraction) * dt_c
+    hold = max(float(st["hold_time"]), int(st["hold_steps"]) * dt)
+    scene["time_step"] = dt
+    if case.get("membrane"):
+        scene["stages"][0]["stop"] = {"time": load_time + hold}
+    else:
+        scene["stages"][1]["stop"] = {"time": hold}
+    total_steps = (load_time + hold) / dt
+    scene["record"]["every_steps"] = max(1, int(total_steps // int(st["records"])))
+    return scene

@@ -140,6 +140,22 @@ def run_table(config: dict) -> list[dict]:
     return rows
 
 
+def rule_resources(config: dict, rule_name: str) -> dict:
+    """Threads, ``mem_mb`` (MB) and ``runtime`` (minutes) of a rule: ``resources.<rule>`` for
+    the study's rules, ``numerics_study.resources.<rule>`` for the numerics studies'."""
+    blocks = (
+        ("resources", config.get("resources") or {}),
+        ("numerics_study.resources", (config.get("numerics_study") or {}).get("resources") or {}),
+    )
+    for _, block in blocks:
+        if rule_name in block:
+            return block[rule_name]
+    raise ValueError(
+        f"config has no resources for rule {rule_name!r}: set "
+        f"{' or '.join(f'{name}.{rule_name}' for name, _ in blocks)} (threads, mem_mb, runtime)"
+    )
+
+
 def table_paths(config: dict) -> dict[str, str]:
     """The aggregate tables, by file name."""
     root = results_dir(config)

@@ -13,10 +13,10 @@ rule aggregate:
         f"{R}/benchmarks/aggregate.tsv"
     params:
         aggregate=aggregate_params,
-    threads: rule_threads("aggregate")
+    threads: resource("aggregate", "threads")
     resources:
-        mem_mb=rule_mem_mb("aggregate"),
-        runtime=rule_runtime("aggregate"),
+        mem_mb=resource("aggregate", "mem_mb"),
+        runtime=resource("aggregate", "runtime"),
     script:
         "../scripts/aggregate.py"
 
@@ -32,9 +32,9 @@ rule figures:
         f"{R}/benchmarks/figures/figures.tsv"
     params:
         figures=figure_params,
-    threads: rule_threads("figures")
+    threads: resource("figures", "threads")
     resources:
-        mem_mb=rule_mem_mb("figures"),
-        runtime=rule_runtime("figures"),
+        mem_mb=resource("figures", "mem_mb"),
+        runtime=resource("figures", "runtime"),
     script:
         "../scripts/figures.py"

@@ -14,10 +14,10 @@ rule biaxial_run:
         f"{R}/benchmarks/biaxial/{{scenario}}/{{case}}/seed{{seed}}.tsv"
     params:
         config=biaxial_config_params,
-    threads: rule_threads("biaxial")
+    threads: resource("biaxial", "threads")
     resources:
-        mem_mb=rule_mem_mb("biaxial"),
-        runtime=rule_runtime("biaxial"),
+        mem_mb=resource("biaxial", "mem_mb"),
+        runtime=resource("biaxial", "runtime"),
     script:
         "../scripts/biaxial_run.py"
 

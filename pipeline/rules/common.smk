@@ -1,6 +1,11 @@
-# Helpers shared by the rules: paths, target lists, params and resources from the config.
-# The logic lives in pipeline/targets.py and pipeline/scenarios.py; these are thin adapters.
+# Helpers shared by the rules: paths, target lists, params and resources from the config,
+# then those of the numerics studies (last section). The logic lives in pipeline/targets.py,
+# pipeline/scenarios.py and pipeline/numerics/; these are thin adapters.
 from pipeline import scenarios, targets
+from pipeline.numerics import accuracy as numerics_accuracy
+from pipeline.numerics import stability as numerics_stability
+from pipeline.numerics import study as numerics_study
+from pipeline.numerics import theory as numerics_theory
 
 R = targets.results_dir(config)
 SEEDS = [int(s) for s in config["seeds"]]
@@ -73,16 +78,9 @@ def all_targets():
 
 
 # ---- params and resources -------------------------------------------------------------------
-def rule_threads(rule_name):
-    return int(config["resources"][rule_name]["threads"])
-
-
-def rule_mem_mb(rule_name):
-    return int(config["resources"][rule_name]["mem_mb"])
-
-
-def rule_runtime(rule_name):
-    return int(config["resources"][rule_name]["runtime"])
+def resource(rule_name, key):
+    """``threads``, ``mem_mb`` (MB) or ``runtime`` (minutes) of a rule, from the config."""
+    return int(targets.rule_resources(config, rule_name)[key])
 
 
 def specimen_params(wildcards):
@@ -188,3 +186,74 @@ def figure_outputs():
             category=category,
         )
     return out
+
+
+# ---- the numerics studies (rules in numerics.smk) ------------------------------------------
+NUM = f"{R}/numerics"
+NUMERICS_INTEGRATORS = "|".join(numerics_theory.INTEGRATORS)
+
+
+def _numerics_study():
+    if "numerics_study" not in config:
+        raise ValueError("config has no numerics_study block (see config/config.yaml)")
+    return config["numerics_study"]
+
+
+def _accuracy_seeds():
+    return [int(s) for s in _numerics_study()["accuracy"]["macro"]["seeds"]]
+
+
+def _accuracy_specimen(seed):
+    return f"{NUM}/accuracy/specimens/seed{int(seed)}.zarr"
+
+
+def accuracy_study_config(wildcards=None):
+    return numerics_study.study_config(config, "accuracy")
+
+
+def stability_study_config(wildcards=None):
+    return numerics_study.study_config(config, "stability")
+
+
+def accuracy_inputs(wildcards):
+    ns = _numerics_study()
+    return {
+        "micro": f"{NUM}/accuracy/micro.csv",
+        "reference": f"{NUM}/accuracy/reference.csv",
+        "sweeps": [f"{NUM}/accuracy/sweep/{i}.csv" for i in ns["integrators"]],
+        "spread": [f"{NUM}/accuracy/spread/seed{s}.csv" for s in _accuracy_seeds()],
+    }
+
+
+def accuracy_servo_times(wildcards):
+    """Servo relaxation times of the config's force-controlled walls (s), for the notes."""
+    out = {"servo.time": float(config["servo"]["time"])}
+    biaxial = config.get("biaxial", {}).get("servo")
+    if biaxial:
+        out["biaxial.servo.time"] = float(biaxial["time"])
+    return out
+
+
+def stability_inputs(wildcards):
+    cases = numerics_stability.stability_cases(config)
+    return [f"{NUM}/stability/{name}.csv" for name in cases]
+
+
+wildcard_constraints:
+    integrator=NUMERICS_INTEGRATORS,
+    stability_case=r"[a-z][a-z0-9_]*",
+
+
+def first_accuracy_specimen(wildcards):
+    """The specimen the time-step sweep and the reference run use (the first seed)."""
+    return _accuracy_specimen(_accuracy_seeds()[0])
+
+
+def accuracy_specimen_params(wildcards):
+    """Arguments of pipeline.runs.make_specimen for one accuracy specimen."""
+    return numerics_accuracy.accuracy_specimen_params(config, int(wildcards.seed))
+
+
+def accuracy_specimen_of_seed(wildcards):
+    """The specimen of one seed of the seed-spread runs."""
+    return _accuracy_specimen(wildcards.seed)

@@ -14,10 +14,10 @@ rule compact:
         f"{R}/benchmarks/compaction/{{scenario}}/{{case}}/seed{{seed}}.tsv"
     params:
         scene=compaction_scene_params,
-    threads: rule_threads("compact")
+    threads: resource("compact", "threads")
     resources:
-        mem_mb=rule_mem_mb("compact"),
-        runtime=rule_runtime("compact"),
+        mem_mb=resource("compact", "mem_mb"),
+        runtime=resource("compact", "runtime"),
     script:
         "../scripts/run_scene.py"
 

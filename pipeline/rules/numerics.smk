@@ -1,4 +1,8 @@
-# Rules of the numerics studies; helpers in numerics_helpers.smk.
+# Numerics of the integrators (docs/numerics.md; library pipeline/numerics/; config block
+# numerics_study): rule `accuracy` (work-precision of Verlet and Gear-5 against closed forms
+# and a reference compaction; the recommended time step) and rule `stability` (the stability
+# map; fails if any cell blew up without a guard stop). Helpers: the numerics section of
+# common.smk. Runs: {R}/numerics/...; tables: {R}/tables/accuracy_* and stability_*.
 
 
 rule accuracy_specimen:
@@ -9,11 +13,11 @@ rule accuracy_specimen:
     benchmark:
         f"{R}/benchmarks/numerics/accuracy_specimen_seed{{seed}}.tsv"
     params:
-        specimen=lambda w: numerics.accuracy_specimen_params(config, int(w.seed)),
-    threads: rule_threads("specimen")
+        specimen=accuracy_specimen_params,
+    threads: resource("specimen", "threads")
     resources:
-        mem_mb=rule_mem_mb("specimen"),
-        runtime=rule_runtime("specimen"),
+        mem_mb=resource("specimen", "mem_mb"),
+        runtime=resource("specimen", "runtime"),
     script:
         "../scripts/accuracy_specimen.py"
 
@@ -27,10 +31,10 @@ rule accuracy_micro:
         f"{R}/benchmarks/numerics/accuracy_micro.tsv"
     params:
         config=accuracy_study_config,
-    threads: _numerics_resource("accuracy_micro", "threads", 1)
+    threads: resource("accuracy_micro", "threads")
     resources:
-        mem_mb=_numerics_resource("accuracy_micro", "mem_mb", 1000),
-        runtime=_numerics_resource("accuracy_micro", "runtime", 30),
+        mem_mb=resource("accuracy_micro", "mem_mb"),
+        runtime=resource("accuracy_micro", "runtime"),
     script:
         "../scripts/accuracy_micro.py"
 
@@ -48,10 +52,10 @@ rule accuracy_sweep:
     params:
         config=accuracy_study_config,
         role="sweep",
-    threads: _numerics_resource("accuracy_runs", "threads", 2)
+    threads: resource("accuracy_runs", "threads")
     resources:
-        mem_mb=_numerics_resource("accuracy_runs", "mem_mb", 2000),
-        runtime=_numerics_resource("accuracy_runs", "runtime", 30),
+        mem_mb=resource("accuracy_runs", "mem_mb"),
+        runtime=resource("accuracy_runs", "runtime"),
     script:
         "../scripts/accuracy_runs.py"
 
@@ -69,10 +73,10 @@ rule accuracy_reference:
     params:
         config=accuracy_study_config,
         role="reference",
-    threads: _numerics_resource("accuracy_runs", "threads", 2)
+    threads: resource("accuracy_runs", "threads")
     resources:
-        mem_mb=_numerics_resource("accuracy_runs", "mem_mb", 2000),
-        runtime=_numerics_resource("accuracy_runs", "runtime", 30),
+        mem_mb=resource("accuracy_runs", "mem_mb"),
+        runtime=resource("accuracy_runs", "runtime"),
     script:
         "../scripts/accuracy_runs.py"
 
@@ -90,10 +94,10 @@ rule accuracy_spread:
     params:
         config=accuracy_study_config,
         role="spread",
-    threads: _numerics_resource("accuracy_runs", "threads", 2)
+    threads: resource("accuracy_runs", "threads")
     resources:
-        mem_mb=_numerics_resource("accuracy_runs", "mem_mb", 2000),
-        runtime=_numerics_resource("accuracy_runs", "runtime", 30),
+        mem_mb=resource("accuracy_runs", "mem_mb"),
+        runtime=resource("accuracy_runs", "runtime"),
     script:
         "../scripts/accuracy_runs.py"
 
@@ -118,10 +122,10 @@ rule accuracy:
         config=accuracy_study_config,
         servo_times=accuracy_servo_times,
         dpi=figure_dpi,
-    threads: _numerics_resource("accuracy", "threads", 1)
+    threads: resource("accuracy", "threads")
     resources:
-        mem_mb=_numerics_resource("accuracy", "mem_mb", 2000),
-        runtime=_numerics_resource("accuracy", "runtime", 30),
+        mem_mb=resource("accuracy", "mem_mb"),
+        runtime=resource("accuracy", "runtime"),
     script:
         "../scripts/accuracy.py"
 
@@ -136,10 +140,10 @@ rule stability_case:
         f"{R}/benchmarks/numerics/stability_{{stability_case}}.tsv"
     params:
         config=stability_study_config,
-    threads: _numerics_resource("stability_case", "threads", 1)
+    threads: resource("stability_case", "threads")
     resources:
-        mem_mb=_numerics_resource("stability_case", "mem_mb", 2000),
-        runtime=_numerics_resource("stability_case", "runtime", 30),
+        mem_mb=resource("stability_case", "mem_mb"),
+        runtime=resource("stability_case", "runtime"),
     script:
         "../scripts/stability_case.py"
 
@@ -162,10 +166,10 @@ rule stability:
         f"{R}/benchmarks/numerics/stability.tsv"
     params:
         dpi=figure_dpi,
-    threads: _numerics_resource("stability", "threads", 1)
+    threads: resource("stability", "threads")
     resources:
-        mem_mb=_numerics_resource("stability", "mem_mb", 2000),
-        runtime=_numerics_resource("stability", "runtime", 30),
+        mem_mb=resource("stability", "mem_mb"),
+        runtime=resource("stability", "runtime"),
     script:
         "../scripts/stability.py"
 

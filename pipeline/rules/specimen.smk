@@ -10,10 +10,10 @@ rule specimen:
         f"{R}/benchmarks/specimen/seed{{seed}}.tsv"
     params:
         specimen=specimen_params,
-    threads: rule_threads("specimen")
+    threads: resource("specimen", "threads")
     resources:
-        mem_mb=rule_mem_mb("specimen"),
-        runtime=rule_runtime("specimen"),
+        mem_mb=resource("specimen", "mem_mb"),
+        runtime=resource("specimen", "runtime"),
     script:
         "../scripts/specimen.py"
 
@@ -38,9 +38,9 @@ rule specimen_figures:
         f"{R}/benchmarks/figures/specimen.tsv"
     params:
         dpi=figure_dpi,
-    threads: rule_threads("figures")
+    threads: resource("figures", "threads")
     resources:
-        mem_mb=rule_mem_mb("figures"),
-        runtime=rule_runtime("figures"),
+        mem_mb=resource("figures", "mem_mb"),
+        runtime=resource("figures", "runtime"),
     script:
         "../scripts/specimen_figures.py"

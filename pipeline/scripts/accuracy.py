@@ -5,7 +5,7 @@ import sys
 log = open(snakemake.log[0], "w")  # noqa: F821
 sys.stderr = sys.stdout = log
 
-from pipeline.numerics import write_accuracy  # noqa: E402
+from pipeline.numerics.writers import write_accuracy  # noqa: E402
 
 write_accuracy(
     snakemake.params.config,  # noqa: F821

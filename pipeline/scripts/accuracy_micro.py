@@ -7,7 +7,7 @@ log = open(snakemake.log[0], "w")  # noqa: F821
 sys.stderr = sys.stdout = log
 os.environ.setdefault("NUMBA_NUM_THREADS", str(snakemake.threads))  # noqa: F821
 
-from pipeline.numerics import micro_table  # noqa: E402
+from pipeline.numerics.micro import micro_table  # noqa: E402
 
 table = micro_table(snakemake.params.config)  # noqa: F821
 table.to_csv(snakemake.output.table, index=False)  # noqa: F821

@@ -1,4 +1,4 @@
-"""Rule accuracy_specimen: one small specimen of the accuracy study (pipeline.numerics)."""
+"""Rule accuracy_specimen: one small specimen of the accuracy study (pipeline.numerics.accuracy)."""
 
 import sys
 

@@ -6,7 +6,7 @@ import sys
 log = open(snakemake.log[0], "w")  # noqa: F821
 sys.stderr = sys.stdout = log
 
-from pipeline.numerics import write_stability  # noqa: E402
+from pipeline.numerics.writers import write_stability  # noqa: E402
 
 write_stability(
     list(snakemake.input.cells),  # noqa: F821

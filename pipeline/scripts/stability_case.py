@@ -7,7 +7,7 @@ log = open(snakemake.log[0], "w")  # noqa: F821
 sys.stderr = sys.stdout = log
 os.environ.setdefault("NUMBA_NUM_THREADS", str(snakemake.threads))  # noqa: F821
 
-from pipeline.numerics import run_case  # noqa: E402
+from pipeline.numerics.stability import run_case  # noqa: E402
 
 cells = run_case(
     snakemake.params.config,  # noqa: F821

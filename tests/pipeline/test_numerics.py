@@ -14,7 +14,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 from workflow_helpers import ROOT, load_config
 
-from pipeline import numerics as nm
+from pipeline.numerics import accuracy, metrics, micro, stability, study, theory
 
 SCHEMA = str(ROOT / "config" / "config.schema.yaml")
 K, RHO, R = 1.5e6, 2600.0, 5.0e-4
@@ -26,17 +26,17 @@ M = RHO * math.pi * R * R  # kg per m thickness
 
 def test_spring_dashpot_matches_study_section_7():
     # r = 0.5 mm on a wall, paper values: t_c ~ 1.16e-4 s, e ~ 0.971; r = 3.5 mm: e ~ 0.82
-    small = nm.spring_dashpot(K, M, 500.0)
+    small = theory.spring_dashpot(K, M, 500.0)
     assert small.duration == pytest.approx(1.16e-4, rel=0.01)
     assert small.restitution == pytest.approx(0.971, abs=0.001)
-    big = nm.spring_dashpot(K, RHO * math.pi * 3.5e-3**2, 500.0)
+    big = theory.spring_dashpot(K, RHO * math.pi * 3.5e-3**2, 500.0)
     assert big.restitution == pytest.approx(0.82, abs=0.01)
-    undamped = nm.spring_dashpot(K, M, 0.0)
+    undamped = theory.spring_dashpot(K, M, 0.0)
     assert undamped.restitution == 1.0
     assert undamped.duration == pytest.approx(math.pi * math.sqrt(M / K))
     assert undamped.critical_damping == pytest.approx(2 * math.sqrt(K / M))
     with pytest.raises(ValueError, match="critical"):
-        nm.spring_dashpot(K, M, 2.0 * math.sqrt(K / M))
+        theory.spring_dashpot(K, M, 2.0 * math.sqrt(K / M))
 
 
 def _integrate_clipped(k, m, gamma, v0=1.0, steps=200_000):
@@ -65,39 +65,39 @@ def _integrate_clipped(k, m, gamma, v0=1.0, steps=200_000):
 
 def test_clipped_closed_form_against_direct_integration():
     gamma = 5000.0  # strong enough that the clip matters
-    exact = nm.clipped_spring_dashpot(K, M / 2, gamma)
+    exact = theory.clipped_spring_dashpot(K, M / 2, gamma)
     t_f, e, t_end = _integrate_clipped(K, M / 2, gamma, steps=20_000)
     assert exact["force_duration"] == pytest.approx(t_f, rel=1e-3)
     assert exact["restitution"] == pytest.approx(e, rel=1e-5)
     assert exact["duration"] == pytest.approx(t_end, rel=1e-3)
-    unclipped = nm.spring_dashpot(K, M / 2, gamma)
+    unclipped = theory.spring_dashpot(K, M / 2, gamma)
     assert exact["force_duration"] < unclipped.duration
     assert exact["restitution"] > unclipped.restitution  # no attractive end phase
-    light = nm.clipped_spring_dashpot(K, M / 2, 1e-6)
+    light = theory.clipped_spring_dashpot(K, M / 2, 1e-6)
     assert light["restitution"] == pytest.approx(1.0, abs=1e-9)
 
 
 def test_oblique_impact_sliding_throughout():
-    out = nm.oblique_wall_impact(1.0, 5.0, 0.0, R, 0.5, 1.0, K, 1e6)
+    out = theory.oblique_wall_impact(1.0, 5.0, 0.0, R, 0.5, 1.0, K, 1e6)
     assert out["sliding"]
     assert out["tangential_velocity"] == pytest.approx(5.0 - 0.5 * 2 * 1.0)
     assert out["spin"] == pytest.approx(-2 * 0.5 * 2 * 1.0 / R)
     # a steep impact (v_t / v_n < 3 mu (1 + e) = 3) ends rolling: not this formula
-    assert not nm.oblique_wall_impact(1.0, 2.0, 0.0, R, 0.5, 1.0, K, 1e6)["sliding"]
+    assert not theory.oblique_wall_impact(1.0, 2.0, 0.0, R, 0.5, 1.0, K, 1e6)["sliding"]
 
 
 # ---- linear stability ----------------------------------------------------------------------
 
 
 def test_single_contact_stability_limits():
-    assert nm.stability_limit("verlet", 0.0) == pytest.approx(2.0, abs=1e-6)
-    assert nm.stability_limit("gear5_316", 0.0) == pytest.approx(0.31, abs=0.01)
+    assert theory.stability_limit("verlet", 0.0) == pytest.approx(2.0, abs=1e-6)
+    assert theory.stability_limit("gear5_316", 0.0) == pytest.approx(0.31, abs=0.01)
     # damping lowers Verlet's limit (damping force from the predicted velocity)
-    assert nm.stability_limit("verlet", 0.5) < nm.stability_limit("verlet", 0.1) < 2.0
+    assert theory.stability_limit("verlet", 0.5) < theory.stability_limit("verlet", 0.1) < 2.0
     # Gear's weak undamped growth beyond 0.31 is slow: the practical limit is larger
-    assert nm.stability_limit("gear5_316", 0.0, growth=10.0, steps=2000) > 0.5
-    assert nm.spectral_radius("verlet", 1.0, 0.0) == pytest.approx(1.0, abs=1e-12)
-    assert nm.spectral_radius("verlet", 2.1, 0.0) > 1.0
+    assert theory.stability_limit("gear5_316", 0.0, growth=10.0, steps=2000) > 0.5
+    assert theory.spectral_radius("verlet", 1.0, 0.0) == pytest.approx(1.0, abs=1e-12)
+    assert theory.spectral_radius("verlet", 2.1, 0.0) > 1.0
 
 
 def test_theory_limit_in_units_of_dt_c():
@@ -116,11 +116,11 @@ def test_theory_limit_in_units_of_dt_c():
         "stages": [{"name": "s", "stop": {"time": 1.0}}],
     }
     dt_c = 2 * math.sqrt(M / K)
-    modes = nm.contact_modes(load_scene(scene), np.array([R, R]), np.zeros(2, int))
-    assert nm.theory_limit(modes, "verlet", dt_c)["limit"] == pytest.approx(2**-0.5, rel=1e-5)
+    modes = theory.contact_modes(load_scene(scene), np.array([R, R]), np.zeros(2, int))
+    assert theory.theory_limit(modes, "verlet", dt_c)["limit"] == pytest.approx(2**-0.5, rel=1e-5)
     scene["material"]["friction"] = {"particle_particle": 0.5}
-    modes = nm.contact_modes(load_scene(scene), np.array([R, R]), np.zeros(2, int))
-    lim = nm.theory_limit(modes, "verlet", dt_c)
+    modes = theory.contact_modes(load_scene(scene), np.array([R, R]), np.zeros(2, int))
+    lim = theory.theory_limit(modes, "verlet", dt_c)
     assert lim["limit"] == pytest.approx(0.5, rel=1e-5)
     assert lim["mode"] == "grain-grain tangential"
 
@@ -129,17 +129,17 @@ def test_theory_limit_in_units_of_dt_c():
 
 
 def test_error_metrics():
-    assert nm.relative_error(1.01, 1.0) == pytest.approx(0.01)
-    assert math.isnan(nm.relative_error(float("nan"), 1.0))
+    assert metrics.relative_error(1.01, 1.0) == pytest.approx(0.01)
+    assert math.isnan(metrics.relative_error(float("nan"), 1.0))
     ref = np.linspace(0, 10, 11)
-    assert nm.curve_difference(ref, ref) == 0.0
-    assert nm.curve_difference(1.1 * ref, ref) == pytest.approx(0.1)
-    assert math.isnan(nm.curve_difference(ref * np.nan, ref))
-    assert nm.final_mean(ref, 0.2) == pytest.approx(9.5)
-    assert nm.pairwise_spread([1.0, 1.0, 1.0]) == 0.0
-    assert nm.pairwise_spread([1.0, 3.0]) == pytest.approx(1.0)
-    assert nm.pairwise_curve_spread([ref, ref * 1.0]) == 0.0
-    assert nm.pairwise_curve_spread([ref, 2 * ref]) == pytest.approx(2 / 3)
+    assert metrics.curve_difference(ref, ref) == 0.0
+    assert metrics.curve_difference(1.1 * ref, ref) == pytest.approx(0.1)
+    assert math.isnan(metrics.curve_difference(ref * np.nan, ref))
+    assert metrics.final_mean(ref, 0.2) == pytest.approx(9.5)
+    assert metrics.pairwise_spread([1.0, 1.0, 1.0]) == 0.0
+    assert metrics.pairwise_spread([1.0, 3.0]) == pytest.approx(1.0)
+    assert metrics.pairwise_curve_spread([ref, ref * 1.0]) == 0.0
+    assert metrics.pairwise_curve_spread([ref, 2 * ref]) == pytest.approx(2 / 3)
 
 
 def test_force_curve_and_jamming_area_fraction():
@@ -151,13 +151,13 @@ def test_force_curve_and_jamming_area_fraction():
         }
     )
     grid = np.array([0.0, 1.5e-3, 3e-3])
-    assert nm.force_curve(series, grid) == pytest.approx([0.0, 50.0, 300.0])
-    assert nm.jamming_area_fraction(series, 50.0) == pytest.approx(0.775)
-    assert math.isnan(nm.jamming_area_fraction(series, 1000.0))
+    assert metrics.force_curve(series, grid) == pytest.approx([0.0, 50.0, 300.0])
+    assert metrics.jamming_area_fraction(series, 50.0) == pytest.approx(0.775)
+    assert math.isnan(metrics.jamming_area_fraction(series, 1000.0))
 
 
 def test_time_step_list_and_labels():
-    steps = nm.time_step_list({"time_step_fractions": [0.1, 0.2], "time_steps": [1e-7]}, 7.4e-5)
+    steps = study.time_step_list({"time_step_fractions": [0.1, 0.2], "time_steps": [1e-7]}, 7.4e-5)
     assert [s["label"] for s in steps] == ["dt_c/5", "dt_c/10", "1e-07 s"]
     assert steps[2]["fraction"] == pytest.approx(1e-7 / 7.4e-5)
 
@@ -166,16 +166,17 @@ def test_time_step_list_and_labels():
 
 
 def test_micro_tests_converge(quick_config):
-    micro = quick_config["numerics_study"]["accuracy"]["micro"]
+    settings = quick_config["numerics_study"]["accuracy"]["micro"]
     dt_c = 2 * math.sqrt(M / K)
-    pair = nm.two_disk_collision(quick_config, micro, "verlet", dt_c / 100, clip=False)
-    assert nm.relative_error(pair["restitution"], pair["restitution_exact"]) < 1e-3
-    assert nm.relative_error(pair["duration"], pair["duration_exact"]) < 1e-3
-    clipped = nm.two_disk_collision(quick_config, micro, "gear5_316", dt_c / 100, clip=True)
-    assert nm.relative_error(clipped["restitution"], clipped["restitution_exact"]) < 1e-3
-    wall = nm.disk_wall_impact(quick_config, micro, "verlet", dt_c / 100)
-    assert nm.relative_error(wall["tangential_velocity"], wall["tangential_velocity_exact"]) < 1e-3
-    assert nm.relative_error(wall["spin"], wall["spin_exact"]) < 1e-3
+    pair = micro.two_disk_collision(quick_config, settings, "verlet", dt_c / 100, clip=False)
+    assert metrics.relative_error(pair["restitution"], pair["restitution_exact"]) < 1e-3
+    assert metrics.relative_error(pair["duration"], pair["duration_exact"]) < 1e-3
+    clipped = micro.two_disk_collision(quick_config, settings, "gear5_316", dt_c / 100, clip=True)
+    assert metrics.relative_error(clipped["restitution"], clipped["restitution_exact"]) < 1e-3
+    wall = micro.disk_wall_impact(quick_config, settings, "verlet", dt_c / 100)
+    error = metrics.relative_error(wall["tangential_velocity"], wall["tangential_velocity_exact"])
+    assert error < 1e-3
+    assert metrics.relative_error(wall["spin"], wall["spin_exact"]) < 1e-3
 
 
 # ---- classification and the no-silent-garbage check ---------------------------------------
@@ -183,16 +184,16 @@ def test_micro_tests_converge(quick_config):
 
 def test_classify_cell():
     clean = {"problems": [], "stop_reason": None}
-    assert nm.classify_cell("completed", clean)["category"] == "stable"
+    assert stability.classify_cell("completed", clean)["category"] == "stable"
     stopped = {"problems": [], "stop_reason": "unstable at step 3: particle 1 overlaps 1.1 of"}
-    cell = nm.classify_cell("stopped", stopped)
+    cell = stability.classify_cell("stopped", stopped)
     assert (cell["category"], cell["guard"]) == ("guard", "overlap")
     energy = {"problems": [], "stop_reason": "kinetic plus elastic energy grew by 1 J"}
-    assert nm.classify_cell("stopped", energy)["guard"] == "energy"
+    assert stability.classify_cell("stopped", energy)["guard"] == "energy"
     bad = {"problems": ["series max_overlap_ratio 0.7 > guard bound 0.5"], "stop_reason": None}
-    assert nm.classify_cell("completed", bad)["category"] == "blown_up"
-    assert nm.classify_cell("refused", None, "time_step too large")["category"] == "refused"
-    assert nm.classify_cell("error", None, "ValueError: x")["category"] == "error"
+    assert stability.classify_cell("completed", bad)["category"] == "blown_up"
+    assert stability.classify_cell("refused", None, "time_step too large")["category"] == "refused"
+    assert stability.classify_cell("error", None, "ValueError: x")["category"] == "error"
 
 
 def _tiny_map_config():
@@ -214,14 +215,14 @@ def _tiny_map_config():
 
 def test_tiny_map_has_no_silent_garbage(tmp_path):
     config = _tiny_map_config()
-    cells = nm.run_case(config, "baseline", str(tmp_path / "baseline"))
+    cells = stability.run_case(config, "baseline", str(tmp_path / "baseline"))
     assert list(cells["category"]) == ["stable", "guard"]
     assert cells["guard"].iloc[1] == "overlap"
     assert "dt_c" in cells["message"].iloc[1]
-    summary = nm.check_map(cells)
+    summary = stability.check_map(cells)
     assert summary["ok"], summary
-    nm.assert_no_silent_garbage(summary)
-    limits = nm.stability_limits(cells)
+    stability.assert_no_silent_garbage(summary)
+    limits = stability.stability_limits(cells)
     assert limits["largest_stable"].iloc[0] == 0.1
     assert limits["first_unstable"].iloc[0] == 2.0
 
@@ -239,11 +240,11 @@ def test_tiny_map_has_no_silent_garbage(tmp_path):
         edit(zarr.open_group(path, mode="r+"))
         row = cells.iloc[[0]].copy()
         row["store"] = path
-        bad = nm.check_map(pd.concat([cells, row], ignore_index=True))
+        bad = stability.check_map(pd.concat([cells, row], ignore_index=True))
         assert not bad["ok"]
         assert bad["failures"][0]["store"] == path
-        with pytest.raises(nm.SilentGarbageError, match=name.split("_")[0][:3]):
-            nm.assert_no_silent_garbage(bad)
+        with pytest.raises(stability.SilentGarbageError, match=name.split("_")[0][:3]):
+            stability.assert_no_silent_garbage(bad)
 
 
 def test_final_overlaps_recomputed_from_positions():
@@ -254,11 +255,11 @@ def test_final_overlaps_recomputed_from_positions():
         "kind": np.array([0, 0, 1]),
         "attrs": {"walls": [-1.0, 1.0, 0.0, 1.0], "walls_active": [1, 1, 1, 1]},
     }
-    out = nm.final_overlaps(final)
+    out = stability.final_overlaps(final)
     assert out["final_max_overlap_ratio"] == pytest.approx(0.1e-3 / R)
     assert out["escaped"] == 0
     final["y"][0] = -1e-3  # below the bottom wall
-    assert nm.final_overlaps(final)["escaped"] == 1
+    assert stability.final_overlaps(final)["escaped"] == 1
 
 
 # ---- the recommendation --------------------------------------------------------------------
@@ -281,7 +282,7 @@ def _synthetic_table(config):
                     "error": micro_err,
                 }
             )
-            for metric in nm.JUDGED_MACRO:
+            for metric in accuracy.JUDGED_MACRO:
                 rows.append(
                     {
                         "scale": "macro",
@@ -302,9 +303,9 @@ def _synthetic_table(config):
 
 def test_recommendation_is_the_cheapest_accurate_and_stable_choice(quick_config):
     table = _synthetic_table(quick_config)
-    bands = {m: {"seed_spread": 0.2, "floor": 1e-4} for m in nm.MACRO_METRICS}
+    bands = {m: {"seed_spread": 0.2, "floor": 1e-4} for m in accuracy.MACRO_METRICS}
     bands["reference"] = {}
-    rec = nm.recommend(table, quick_config, bands)
+    rec = accuracy.recommend(table, quick_config, bands)
     best = rec["recommended"]
     # dt_c/5 fails the micro tolerance; Gear-5 at dt_c/10 is beyond half its stability limit
     assert (best["integrator"], best["time_step_label"]) == ("verlet", "dt_c/10")
@@ -325,4 +326,4 @@ def test_numerics_study_block_is_validated(study_config):
     with pytest.raises(WorkflowError, match="euler"):
         validate(bad, SCHEMA)
     names = [c["name"] for c in study_config["numerics_study"]["stability"]["cases"]]
-    assert list(nm.stability_cases(study_config)) == names
+    assert list(stability.stability_cases(study_config)) == names
