@@ -41,7 +41,9 @@ CODE, STEPS, PARTICLE = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy")
-def _walls_drifted(walls, reference, limit):
+def walls_drifted(walls, reference, limit):
+    """True when an active wall stands more than ``limit`` (m) from where it stood at the
+    last neighbour-list rebuild (``reference``, m): the list must be rebuilt."""
     for w in range(4):
         if walls.active[w] == 1 and abs(walls.position[w] - reference[w]) > limit:
             return True
@@ -220,7 +222,7 @@ def _time_loop(threaded):
                     status[STEPS] = s
                     status[PARTICLE] = drifted
                     return worst
-                if drifted >= 0 or _walls_drifted(
+                if drifted >= 0 or walls_drifted(
                     walls, neighbours.wall_reference, 0.5 * control.skin
                 ):
                     status[CODE] = REBUILD

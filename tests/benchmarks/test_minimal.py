@@ -1,4 +1,4 @@
-"""The benchmark's calibration kernel (``solver/bench_minimal.py``) integrates the same
+"""The benchmark's calibration kernel (``benchmarks/minimal.py``) integrates the same
 physics as biaxdem on the benchmark scene, so that timing it next to biaxdem is a fair
 comparison."""
 
@@ -6,16 +6,16 @@ import copy
 
 import numpy as np
 
-from solver import bench
-from solver.bench_minimal import MinimalRun
+from benchmarks import cases
+from benchmarks.minimal import MinimalRun
 
 SPEED = 0.5  # m/s: the walls reach the generated specimen within the test
 
 
 def _warm_reference(tmp_path, steps=200):
-    x, y, r, box, _, _ = bench.load_reference(None)  # the generated specimen
-    store = bench.write_store(tmp_path / "ref.zarr", x, y, r)
-    sim = bench.start_simulation(bench.make_scene("verlet", store, box, speed=SPEED))
+    x, y, r, box, _, _ = cases.load_reference(None)  # the generated specimen
+    store = cases.write_store(tmp_path / "ref.zarr", x, y, r)
+    sim = cases.start_simulation(cases.make_scene("verlet", store, box, speed=SPEED))
     sim.advance(steps)
     return sim
 

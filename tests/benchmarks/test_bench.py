@@ -1,28 +1,31 @@
-"""The benchmark command ``python -m solver.bench``: it runs and reports (no timing asserted)."""
+"""The benchmark command ``python -m benchmarks``: it runs and reports (no timing asserted)."""
 
 import json
 import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from solver import bench
+from benchmarks import cases, cli, report
 from solver.specimen import spatial_order
 
+ROOT = Path(__file__).resolve().parents[2]
 NUMBERS = ("us_per_step", "particle_steps_per_second", "ns_per_particle_step")
 
 
 def _run(*args):
     env = dict(os.environ)
-    env.pop(bench.ENV_VAR, None)  # the generated specimen: no shared file needed
+    env.pop(cases.ENV_VAR, None)  # the generated specimen: no shared file needed
     out = subprocess.run(
-        [sys.executable, "-m", "solver.bench", *args],
+        [sys.executable, "-m", "benchmarks", *args],
         capture_output=True,
         text=True,
         env=env,
+        cwd=ROOT,  # the benchmarks package is not installed: run it from the checkout
         timeout=600,
         check=False,
     )
@@ -40,7 +43,7 @@ def _lattice():
 def test_tile_gives_exactly_n_sorted_disks_at_the_reference_density():
     x, y, r = _lattice()
     for n in (50, 137, 1000):
-        tx, ty, tr, box = bench.tile(x, y, r, bench.BOX, n)
+        tx, ty, tr, box = cases.tile(x, y, r, cases.BOX, n)
         assert tx.size == ty.size == tr.size == n
         assert np.all(tx - tr >= box["left"]) and np.all(tx + tr <= box["right"])
         assert np.all(ty - tr >= box["bottom"]) and np.all(ty + tr <= box["top"])
@@ -48,29 +51,29 @@ def test_tile_gives_exactly_n_sorted_disks_at_the_reference_density():
         assert np.array_equal(spatial_order(tx, ty, tr, box), np.arange(n))
         # no two disks at the same place (copies are shifted by whole cells)
         assert np.unique(np.round(np.column_stack([tx, ty]) * 1e9), axis=0).shape[0] == n
-    tx, ty, tr, box = bench.tile(x, y, r, bench.BOX, 1000)
+    tx, ty, tr, box = cases.tile(x, y, r, cases.BOX, 1000)
     width, height = box["right"] - box["left"], box["top"] - box["bottom"]
     assert 0.5 < width / height < 2.0  # close to square
-    reference = bench.area_fraction(r, bench.BOX)
-    assert bench.area_fraction(tr, box) == pytest.approx(reference, rel=0.15)
+    reference = cases.area_fraction(r, cases.BOX)
+    assert cases.area_fraction(tr, box) == pytest.approx(reference, rel=0.15)
 
 
 def test_particles_csv_round_trip_and_header_check(tmp_path):
     x, y, r = _lattice()
     path = tmp_path / "disks.csv"
-    bench.write_particles_csv(path, x, y, r)
-    back = bench.read_particles_csv(path)
+    cases.write_particles_csv(path, x, y, r)
+    back = cases.read_particles_csv(path)
     for a, b in zip(back, (x, y, r), strict=True):
         np.testing.assert_array_equal(a, b)
     bad = tmp_path / "bad.csv"
     bad.write_text("x,y,radius\n0.01,0.01,0.001\n")
     with pytest.raises(ValueError, match="x, y, r"):
-        bench.read_particles_csv(bad)
+        cases.read_particles_csv(bad)
 
 
 def test_parse_sizes():
-    assert bench.parse_sizes("1e4,1e5,1e6") == [10_000, 100_000, 1_000_000]
-    assert bench.parse_sizes("none") == []
+    assert cli.parse_sizes("1e4,1e5,1e6") == [10_000, 100_000, 1_000_000]
+    assert cli.parse_sizes("none") == []
 
 
 def test_bench_json_smoke():
@@ -80,7 +83,7 @@ def test_bench_json_smoke():
     )  # fmt: skip
     names = [rec["name"] for rec in records]
     assert names == [
-        *bench.CONFIGS,
+        *cases.CONFIGS,
         "minimal-kernel",
         "verlet-threads2",
         "verlet-N10000",
@@ -88,7 +91,7 @@ def test_bench_json_smoke():
     ]
     assert "generated specimen" in log
     for rec in records:
-        for key in bench.KEYS:
+        for key in report.KEYS:
             assert key in rec, (rec["name"], key)
         assert rec["particles"] == (10_000 if "N10000" in rec["name"] else 2658)
         assert rec["threads"] == (2 if rec["name"].endswith("threads2") else 1)

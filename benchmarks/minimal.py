@@ -1,6 +1,6 @@
 """A minimal DEM step, written only to calibrate the benchmark on the machine it runs on.
 
-``python -m solver.bench`` times it on the reference run next to biaxdem's own step, so that
+``python -m benchmarks`` times it on the reference run next to biaxdem's own step, so that
 a reader can tell the machine's floor for this problem from what biaxdem adds. It is the
 step a hand-written code would take for the benchmark scene: velocity Verlet, the CSR
 neighbour list with a skin, a linear spring-dashpot normal force clipped at zero, a
@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from solver.kernels.neighbours import build_neighbour_list
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,8 +118,6 @@ class MinimalRun:
     scene (its particles, neighbour list, walls and material)."""
 
     def __init__(self, sim, wall_speed):
-        from .kernels.neighbours import build_neighbour_list
-
         self._build = build_neighbour_list
         p = sim.particles
         self.position = p.position.copy()
