@@ -8,9 +8,8 @@ Python API::
 The numerical kernels live in ``solver.kernels``; ``solver.run`` orchestrates them.
 """
 
-__version__ = "0.1.0"
-
-from .run import Simulation, UnstableRunError, run_scene  # noqa: E402
-from .scene import SceneError, load_scene  # noqa: E402
+from .run import Simulation, UnstableRunError, run_scene
+from .scene import SceneError, load_scene
+from .version import __version__
 
 __all__ = ["Simulation", "UnstableRunError", "SceneError", "run_scene", "load_scene", "__version__"]

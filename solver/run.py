@@ -14,7 +14,6 @@ import warnings
 import numba
 import numpy as np
 
-from . import __version__
 from .kernels import diagnostics
 from .kernels.neighbours import (
     build_neighbour_list,
@@ -43,6 +42,7 @@ from .kernels.step import advance, advance_threads, evaluate_forces
 from .kernels.walls import loaded_length
 from .scene import SceneError, critical_time_step, load_particles, load_scene, membrane_properties
 from .store import RunStore
+from .version import __version__
 
 SIDES = ("left", "right", "bottom", "top")
 MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}

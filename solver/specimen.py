@@ -52,6 +52,7 @@ from solver.store import (
     read_specimen_arrays,
     write_particle_store,
 )
+from solver.version import __version__
 
 __all__ = [
     "DEFAULT_BOX",
@@ -75,7 +76,6 @@ DEFAULT_BOX = {"left": 0.0, "right": 0.05, "bottom": 0.0, "top": 0.10}  # m
 DEFAULT_WALL_GAP = 1.0e-5  # m
 DEFAULT_DENSITY = 2600.0  # kg/m^3
 DEFAULT_THICKNESS = 1.0  # m
-BIAXDEM_VERSION = "0.1.0"
 _BOX_SIDES = ("left", "right", "bottom", "top")
 
 
@@ -544,7 +544,7 @@ def _versions() -> dict:
 
         biaxdem = version("biaxdem")
     except PackageNotFoundError:  # running from a checkout that is not installed
-        biaxdem = BIAXDEM_VERSION
+        biaxdem = __version__
     return {
         "biaxdem": biaxdem,
         "numpy": np.__version__,
