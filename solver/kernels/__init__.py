@@ -4,5 +4,5 @@ contact.py      the contact law          neighbours.py  cell and Verlet lists
 forces.py       pair and wall forces      membrane.py    bonds, pressure, chain ends
 walls.py        wall motion and servo     integrators.py Verlet and Gear-5
 step.py         the time loop             diagnostics.py record-time measurements
-state.py        the array containers
+state.py        the array containers      placement.py   specimen placement
 """
