@@ -13,6 +13,7 @@ from workflow_helpers import load_config
 from pipeline import aggregate as agg
 from pipeline import biaxial, measures, scenarios, targets
 from pipeline.figures import study
+from pipeline.stores import parse_run_path
 
 
 @pytest.fixture(scope="module")
@@ -177,3 +178,23 @@ def test_force_network_segments():
     assert seg.shape == (2, 2, 2)  # the wall contact (j = -3) is left out
     assert fn.tolist() == [1.0, 2.0]
     assert seg[1].tolist() == [[1.0, 0.0], [2.0, 0.0]]  # mm
+
+
+def test_run_table_says_what_the_stores_hold(stores):
+    """The workflow describes its runs from the case table; a store read on its own gives the
+    same scenario, case and seed from its path and the same wall speed from its scene."""
+    config, comp, biax = stores
+    table = {row["path"]: row for row in targets.run_table(config)}
+    assert set(comp) <= set(table)
+    assert set(table) <= set(comp) | set(biax)
+    for path, row in table.items():
+        ref = parse_run_path(path)
+        assert (ref.scenario, ref.case, ref.seed) == (row["scenario"], row["case"], row["seed"])
+        if row["scenario"] == "membrane":
+            assert math.isnan(ref.speed) and math.isnan(row["speed"])
+        else:
+            assert ref.speed == row["speed"] > 0.0
+    by_table = agg.aggregate(comp, biax, runs=targets.run_table(config))
+    by_path = agg.aggregate(comp, biax)
+    for key in ("compaction_runs", "biaxial_runs"):
+        pd.testing.assert_frame_equal(by_table[key], by_path[key])
