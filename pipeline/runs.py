@@ -11,6 +11,10 @@ from pathlib import Path
 
 import yaml
 
+from pipeline.scenarios import biaxial_scene
+from solver import run_scene
+from solver.specimen import generate_specimen, write_specimen_store
+
 
 def write_yaml_atomic(data: dict, path: str) -> None:
     """Write ``data`` as YAML to ``path`` via a temporary file and a rename."""
@@ -26,8 +30,6 @@ def run(scene: dict, scene_path: str, store_path: str) -> dict:
     """Write ``scene`` to ``scene_path`` (YAML, for ``python -m solver run``) and run it into
     ``store_path``; resumes from the solver's checkpoint of an interrupted run. Returns the
     solver's summary."""
-    from solver import run_scene
-
     write_yaml_atomic(scene, scene_path)
     Path(store_path).parent.mkdir(parents=True, exist_ok=True)
     summary = run_scene(scene, str(store_path), resume=True)
@@ -39,26 +41,14 @@ def run_biaxial(
     config: dict, scenario: str, compacted_store: str, scene_path: str, store_path: str
 ) -> dict:
     """Build the biaxial scene from the compacted store (box, d50) and run it."""
-    from pipeline.scenarios import biaxial_scene
-
     scene = biaxial_scene(config, scenario, compacted_store)
     return run(scene, scene_path, store_path)
 
 
 def make_specimen(params: dict, store_path: str) -> None:
-    """Generate one specimen (``solver.specimen``) and write its store atomically."""
-    import shutil
-
-    from solver.specimen import generate_specimen, write_specimen_store
-
+    """Generate one specimen (``solver.specimen``) and write its store (atomically: under a
+    temporary name, renamed when complete)."""
     kwargs = {k: params[k] for k in ("n", "seed", "box", "density", "thickness")}
     if params.get("grading") is not None:
         kwargs["grading"] = params["grading"]
-    specimen = generate_specimen(**kwargs)
-    out = Path(store_path)
-    tmp = out.with_name(out.name + ".tmp")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_specimen_store(str(tmp), specimen)
-    os.replace(tmp, out)
+    write_specimen_store(store_path, generate_specimen(**kwargs))

@@ -33,9 +33,12 @@ import math
 import sys
 import time
 from dataclasses import asdict, dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+import numba
 import numpy as np
+import zarr
 
 from solver.grading import (
     DEFAULT_N,
@@ -304,12 +307,7 @@ def spatial_order(x: np.ndarray, y: np.ndarray, radius: np.ndarray, box: dict) -
 
 
 def _versions() -> dict:
-    import numba
-    import zarr
-
     try:
-        from importlib.metadata import PackageNotFoundError, version
-
         biaxdem = version("biaxdem")
     except PackageNotFoundError:  # running from a checkout that is not installed
         biaxdem = __version__

@@ -12,6 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
 from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
@@ -142,8 +143,6 @@ def mean_std_table(summary, columns: dict, first: str, scales: dict | None = Non
     n_seeds); ``columns``: {column: (heading, format)}; ``first``: the heading of the case
     column; ``scales``: {column: factor} for unit changes (e.g. m -> mm).
     """
-    import pandas as pd
-
     if summary.empty:
         return pd.DataFrame()
     scales = scales or {}

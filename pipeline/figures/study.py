@@ -14,7 +14,9 @@ import pandas as pd
 from pipeline.figures import biaxial as bfig
 from pipeline.figures import compaction as cfig
 from pipeline.figures.common import SCENARIO_NAMES, save, speed_label, write_html_table
+from pipeline.figures.specimen import arrangement_figure, grading_figure
 from pipeline.stores import find_snapshot, read_group, read_series
+from solver.specimen import read_specimen_store
 
 
 def _read_parquet(path: str) -> pd.DataFrame:
@@ -142,9 +144,6 @@ def draw_all(inputs: dict, outputs: dict, params: dict) -> None:
 
 def draw_specimen_figures(store: str, fig03: str, fig04: str, dpi: int) -> None:
     """Figs 3 and 4 of a specimen store (functions of :mod:`pipeline.figures.specimen`)."""
-    from pipeline.figures.specimen import arrangement_figure, grading_figure
-    from solver.specimen import read_specimen_store
-
     specimen = read_specimen_store(store)
     save(grading_figure(specimen), fig03, dpi)
     save(arrangement_figure(specimen), fig04, dpi)
