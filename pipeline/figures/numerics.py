@@ -1,4 +1,4 @@
-"""Figures of the numerics study (pipeline/numerics.py): the work-precision diagram and the
+"""Figures of the numerics study (pipeline/numerics/): the work-precision diagram and the
 stability map. Drawn from the rules' tables alone."""
 
 from __future__ import annotations
