@@ -365,7 +365,6 @@ def accuracy_scene(
     u = geo["displacement"]
     duration = u / speed
     every = max(1, int(round(duration / (int(macro["records"]) * dt))))
-    wall = {"mode": "velocity", "velocity": speed, "max_displacement": u}
     return {
         "name": f"accuracy {integrator} dt={dt:.4g} seed{seed}",
         "seed": int(seed),
@@ -381,13 +380,7 @@ def accuracy_scene(
         "guards": _guards(config),
         "record": {"every_steps": every, "snapshot_stage_ends": False},
         "checkpoint": {"every_steps": 1_000_000_000},
-        "stages": [
-            {
-                "name": "walls",
-                "walls": {s: dict(wall) for s in SIDES},
-                "stop": {"displacement": u, "wall": "bottom"},
-            }
-        ],
+        "stages": [walls_stage(speed, u)],
     }
 
 
@@ -399,6 +392,7 @@ def scene_dt_c(scene: dict) -> float:
 
 
 def _smallest_pair_omega(material: dict, radius: np.ndarray) -> float:
+    """Normal angular frequency (rad/s) of the two smallest disks of ``radius`` in contact."""
     r = np.sort(radius)
     m1 = material["density"] * math.pi * r[0] ** 2 * material["thickness"]
     m2 = material["density"] * math.pi * r[1] ** 2 * material["thickness"]
