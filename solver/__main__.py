@@ -17,26 +17,45 @@ def main(argv=None):
         help="start afresh even if a partial store with a checkpoint exists",
     )
     run.add_argument("--progress", choices=["auto", "bar", "log", "none"], default=None)
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing OUT store that holds a run of another scene",
+    )
     sub.add_parser("validate", help="validate a scene file").add_argument("scene")
     args = parser.parse_args(argv)
 
+    from .lock import StoreError
     from .run import UnstableRunError, run_scene
-    from .scene import SceneError, load_scene
+    from .scene import SceneError
+    from .validation import prepare_scene
 
     try:
         if args.command == "validate":
-            load_scene(args.scene)
+            prepare_scene(args.scene)  # every check that run makes before step 1
             print(f"{args.scene}: valid")
             return 0
-        summary = run_scene(args.scene, args.out, resume=not args.no_resume, progress=args.progress)
-    except SceneError as exc:
+        summary = run_scene(
+            args.scene,
+            args.out,
+            resume=not args.no_resume,
+            progress=args.progress,
+            overwrite=args.overwrite,
+        )
+    except (SceneError, StoreError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except UnstableRunError as exc:
         print(f"error: {exc}\nthe store {args.out} holds the run up to that point", file=sys.stderr)
         return 3
+    if summary.get("existing"):
+        print(
+            f"{args.out} is complete: it holds this scene's run (status {summary['status']}); "
+            "nothing to run",
+            file=sys.stderr,
+        )
     print(json.dumps({k: v for k, v in summary.items() if k != "stages"}, indent=1))
-    return 0
+    return 0 if summary["status"] == "completed" else 3
 
 
 if __name__ == "__main__":

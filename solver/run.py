@@ -41,8 +41,11 @@ from .kernels.state import (
 )
 from .kernels.step import advance, advance_threads, evaluate_forces
 from .kernels.walls import loaded_length
-from .scene import SceneError, critical_time_step, load_particles, load_scene, membrane_properties
+from .lock import store_lock
+from .outputs import check_out_path, existing_run, same_scene
+from .scene import load_scene
 from .store import RunStore
+from .validation import prepare_scene
 
 SIDES = ("left", "right", "bottom", "top")
 MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}
@@ -51,6 +54,10 @@ INWARD = np.array([1.0, -1.0, 1.0, -1.0])
 
 class UnstableRunError(RuntimeError):
     """A guard stopped the run; the message says where, when and why."""
+
+
+class StageBoundError(UnstableRunError):
+    """A stage reached its step bound (stop.max_steps) before its stop condition."""
 
 
 def _versions():
@@ -84,30 +91,20 @@ class Simulation:
     """
 
     def __init__(self, scene, store=None):
-        self.scene = load_scene(scene)
+        # every check of `python -m solver validate`, before anything is built
+        prepared = prepare_scene(scene)
+        self.scene = prepared.scene
         self.store = store
         sc = self.scene
-        data = load_particles(sc)
+        data = prepared.particles
         mat = sc["material"]
         self.density = mat["density"]
         self.thickness = mat["thickness"]
         kind = data["kind"]
         self.dt = float(sc["time_step"])
-        self.dt_c, self.dt_c_reason = critical_time_step(sc, data["radius"], kind)
-        if self.dt > self.dt_c / 10.0:
-            msg = (
-                f"time_step {self.dt:.3e} s exceeds dt_c/10 = {self.dt_c / 10:.3e} s "
-                f"(dt_c = {self.dt_c:.3e} s from the {self.dt_c_reason})"
-            )
-            if not sc["allow_large_time_step"]:
-                raise SceneError(
-                    f"scene field 'time_step': {msg}; set allow_large_time_step: true to run anyway"
-                )
-            warnings.warn(msg, stacklevel=2)
+        self.dt_c, self.dt_c_reason = prepared.dt_c, prepared.dt_c_reason
         self.grain_radius_min = float(data["radius"][kind == 0].min())
-        self.membrane = None
-        if any(st["membranes"] for st in sc["stages"]) or np.any(kind == 1):
-            self.membrane = membrane_properties(sc, data["radius"][kind == 0])
+        self.membrane = prepared.membrane
         self.skin = float(sc.get("neighbour", {}).get("skin", 0.2 * self.grain_radius_min))
         friction = mat["friction"]
         mem = self.membrane or {}
@@ -439,6 +436,8 @@ class Simulation:
             candidates.append((self.stage_start_time + stop["time"] - t) / self.dt)
         if "max_time" in stop:
             candidates.append((self.stage_start_time + stop["max_time"] - t) / self.dt)
+        if "max_steps" in stop:
+            candidates.append(self.stage_start_step + stop["max_steps"] - self.step)
         for ts in self.scene["record"]["snapshot_times"]:
             if ts > t and ("time", ts) not in self.snapshots_done:
                 candidates.append((ts - t) / self.dt)
@@ -507,7 +506,25 @@ class Simulation:
             tolerance = stop.get("force_tolerance", 0.01)
             if ke <= stop["kinetic_energy_threshold"] and self._servos_settled(tolerance):
                 return "kinetic_energy"
+        if "max_steps" in stop and self.step - self.stage_start_step >= stop["max_steps"]:
+            return "max_steps"
         return None
+
+    def _stop_at_bound(self, reason):
+        """A stage that ended on its step bound stops the run (StageBoundError)."""
+        if reason != "max_steps":
+            return
+        stage = self.scene["stages"][self.stage_index]
+        stop = stage["stop"]
+        goal = ", ".join(f"{k} = {v}" for k, v in stop.items() if k != "max_steps")
+        msg = (
+            f"stopped at step {self.step} (t = {self.accumulators[2]:.6e} s): stage "
+            f"{self.stage_index} '{stage['name']}' reached its bound of {stop['max_steps']} "
+            f"steps (scene field 'stages.{self.stage_index}.stop.max_steps') before its stop "
+            f"condition ({goal}); bottom wall moved {self.displacement('bottom'):.4e} m"
+        )
+        self.stop_reason = msg
+        raise StageBoundError(msg)
 
     def _servos_settled(self, tolerance):
         """True when every force-controlled wall carries its target within ``tolerance``."""
@@ -846,6 +863,7 @@ class Simulation:
                     "stop": reason,
                 }
             )
+            self._stop_at_bound(reason)
             if self.store is not None and self.scene["record"]["snapshot_stage_ends"]:
                 self.store.write_snapshot(self.state_arrays(), self.state_attrs(f"end of {name}"))
             if self.stage_index + 1 == len(stages):
@@ -915,16 +933,7 @@ class _Progress:
             self.bar.close()
 
 
-def _same_scene(stored, scene):
-    """Whether a partial store's scene is this one (compared as JSON, as stored)."""
-    import json
-
-    return json.dumps(stored, sort_keys=True) == json.dumps(
-        json.loads(json.dumps(scene)), sort_keys=True
-    )
-
-
-def run_scene(scene, out_path, *, resume=True, progress=None):
+def run_scene(scene, out_path, *, resume=True, progress=None, overwrite=False):
     """Run a scene and write its store at ``out_path``; returns a summary dict.
 
     The store is written under ``out_path + '.partial'`` and renamed when the run ends, so an
@@ -932,9 +941,24 @@ def run_scene(scene, out_path, *, resume=True, progress=None):
     checkpoint when called again (``resume=True``) and ends in the same state, bitwise.
     A guard stop writes the store (status 'stopped', the reason in ``stop_reason``), renames
     it and raises UnstableRunError.
+
+    Before step 1: OUT must not be a plain file; one process at a time writes it (a lock
+    beside it, ``solver.lock``; a second writer gets StoreLockedError naming the holder); an
+    existing OUT of the same scene is not run again (its summary comes back, key
+    ``existing``), one of another scene is refused (StoreError) unless ``overwrite``.
     """
     scene = load_scene(scene)
     out_path = os.fspath(out_path)
+    check_out_path(out_path)
+    with store_lock(out_path):
+        done = existing_run(out_path, scene, overwrite)
+        if done is not None:
+            return done
+        return _run_locked(scene, out_path, resume, progress)
+
+
+def _run_locked(scene, out_path, resume, progress):
+    """run_scene's body, with the store's lock held."""
     partial = out_path + ".partial"
     store = None
     sim = None
@@ -944,7 +968,7 @@ def run_scene(scene, out_path, *, resume=True, progress=None):
             saved = store.read_checkpoint()
         except Exception:  # unreadable partial store: start again
             store, saved = None, None
-        if saved is not None and not _same_scene(store.root.attrs.get("scene"), scene):
+        if saved is not None and not same_scene(store.root.attrs.get("scene"), scene):
             warnings.warn(f"{partial} holds a run of another scene: starting afresh", stacklevel=2)
             saved = None
         if saved is not None:

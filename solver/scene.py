@@ -9,18 +9,15 @@ import copy
 import json
 import math
 import os
-import re
 from pathlib import Path
 
 import jsonschema
 import numpy as np
-import yaml
+
+from . import stops
+from .inputs import SceneError, nonfinite_messages, read_input_file
 
 SCHEMA_PATH = Path(__file__).with_name("scene.schema.json")
-
-
-class SceneError(ValueError):
-    """A scene that cannot run: the message names the field and what is allowed."""
 
 
 def scene_schema():
@@ -46,37 +43,20 @@ def _describe(error):
 
 
 def validate_scene(scene):
-    """Raise SceneError listing every schema violation of ``scene``."""
+    """Raise SceneError listing every schema violation of ``scene`` and every number in it
+    that is NaN or infinite (the schema's bounds never reject NaN)."""
     validator = jsonschema.Draft202012Validator(scene_schema())
     errors = sorted(validator.iter_errors(scene), key=lambda e: list(e.absolute_path))
-    if errors:
-        raise SceneError("invalid scene:\n  " + "\n  ".join(_describe(e) for e in errors))
-
-
-class _SceneLoader(yaml.SafeLoader):
-    """YAML 1.1 reads 1e-7 (no decimal point) as a string; scenes mean a number."""
-
-
-_SceneLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |\.[0-9_]+(?:[eE][-+][0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$""",
-        re.X,
-    ),
-    list("-+0123456789."),
-)
+    messages = [_describe(e) for e in errors] + nonfinite_messages(scene, "scene")
+    if messages:
+        raise SceneError("invalid scene:\n  " + "\n  ".join(messages))
 
 
 def read_scene_file(path):
-    """Read a scene from a YAML or JSON file; relative store paths stay relative to the cwd."""
-    with open(path) as fh:
-        if os.fspath(path).endswith(".json"):
-            return json.load(fh)
-        return yaml.load(fh, Loader=_SceneLoader)
+    """Read a scene from a YAML or JSON file; relative store paths stay relative to the cwd.
+    A missing file, a syntax error (file, line, column) or a key given twice is a
+    SceneError."""
+    return read_input_file(path, "scene")
 
 
 DEFAULTS = {
@@ -169,6 +149,8 @@ def load_scene(scene):
             raise SceneError(
                 f"scene field 'stages.{k}.stop.max_time' is required with a kinetic-energy stop"
             )
+    stops.check_stages(scene)
+    stops.fill_step_bounds(scene)
     return scene
 
 
@@ -179,47 +161,14 @@ def load_particles(scene):
     (``group: final``), which also carries membrane particles and their chain topology
     (keys ``membrane_chains``: list of (first, last) and ``rest_length``).
     """
+    from .particle_input import check_particle_arrays, read_inline_particles, read_particle_store
+
     spec = scene["particles"]
     if "store" in spec:
-        import zarr
-
-        path = spec["store"]
-        if not os.path.exists(path):
-            raise SceneError(f"scene field 'particles.store': no store at {path}")
-        root = zarr.open_group(path, mode="r")
-        group = root[spec["group"]] if "group" in spec else root
-        data = {
-            key: np.asarray(group[key][:], dtype=np.float64)
-            for key in ("x", "y", "radius")
-            if key in group
-        }
-        for key in ("vx", "vy", "omega"):
-            data[key] = np.asarray(group[key][:], dtype=np.float64) if key in group else None
-        data["kind"] = np.asarray(group["kind"][:], dtype=np.int64) if "kind" in group else None
-        chains = group.attrs.get("membrane_chains")
-        if chains:
-            data["membrane_chains"] = [tuple(c) for c in chains]
-            data["rest_length"] = np.asarray(group["rest_length"][:], dtype=np.float64)
-        data["walls"] = group.attrs.get("walls")
+        data = read_particle_store(spec["store"], spec.get("group"))
     else:
-        data = {key: np.asarray(spec[key], dtype=np.float64) for key in ("x", "y", "radius")}
-        for key in ("vx", "vy", "omega"):
-            data[key] = np.asarray(spec[key], dtype=np.float64) if key in spec else None
-        data["kind"] = np.asarray(spec["kind"], dtype=np.int64) if "kind" in spec else None
-    n = data["x"].shape[0]
-    if data["y"].shape[0] != n or data["radius"].shape[0] != n:
-        raise SceneError("scene field 'particles': x, y and radius need the same length")
-    if n == 0:
-        raise SceneError("scene field 'particles': no particles")
-    for key in ("vx", "vy", "omega"):
-        if data[key] is None:
-            data[key] = np.zeros(n)
-    if data["kind"] is None:
-        data["kind"] = np.zeros(n, dtype=np.int64)
-    for key in ("x", "y", "vx", "vy", "omega"):
-        if not np.all(np.isfinite(data[key])):
-            raise SceneError(f"scene field 'particles.{key}': values must be finite")
-    return data
+        data = read_inline_particles(spec)
+    return check_particle_arrays(data)
 
 
 def critical_time_step(scene, radius, kind):
