@@ -1,12 +1,23 @@
 # biaxdem workflow: specimen -> compaction (3 scenarios) -> biaxial test -> tables -> figures.
 # Targets and options: README.md. Config: config/config.yaml, validated before any job runs.
-from snakemake.utils import validate
+from pipeline import config_check
+
+# strict YAML first: a syntax error with its file and line, a key given twice is an error
+config_check.exit_on_error(
+    config_check.check_files, ["config/config.yaml", *workflow.overwrite_configfiles]
+)
 
 
 configfile: "config/config.yaml"
 
 
-validate(config, "config/config.schema.yaml")
+# --config values read as YAML, the schema, finite numbers, every scene through the solver
+config_check.exit_on_error(
+    config_check.check_config,
+    config,
+    workflow.config_settings.config,
+    "config/config.schema.yaml",
+)
 
 
 include: "pipeline/rules/common.smk"

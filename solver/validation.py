@@ -17,6 +17,7 @@ import numpy as np
 
 from . import stops
 from .inputs import SceneError
+from .particle_input import check_particle_arrays
 from .scene import critical_time_step, load_particles, load_scene, membrane_properties
 
 SIDES = ("left", "right", "bottom", "top")
@@ -123,7 +124,7 @@ def prepare_scene(scene, particles=None):
     passes stand-in grains for a store that does not exist yet); they get the same checks.
     """
     scene = load_scene(scene)
-    data = load_particles(scene) if particles is None else particles
+    data = load_particles(scene) if particles is None else check_particle_arrays(dict(particles))
     if data.get("membrane_chains"):
         stops.check_stages(scene, membranes_at_start=True)
     check_geometry(scene, data)

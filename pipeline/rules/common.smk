@@ -1,6 +1,6 @@
 # Helpers shared by the rules: paths, target lists, params and resources from the config.
 # The logic lives in pipeline/targets.py and pipeline/scenarios.py; these are thin adapters.
-from pipeline import scenarios, targets
+from pipeline import config_check, scenarios, targets
 
 R = targets.results_dir(config)
 SEEDS = [int(s) for s in config["seeds"]]
@@ -41,7 +41,11 @@ def _check_config():
         if not any(abs(float(v) - float(s)) <= 1e-12 for s in config["scenarios"]["walls"]["speeds"]):
             errors.append(f"biaxial.walls_speeds: {v} m/s is not one of scenarios.walls.speeds")
     if errors:
-        raise ValueError("invalid config:\n  " + "\n  ".join(errors))
+        config_check.exit_on_error(_raise_config_error, errors)
+
+
+def _raise_config_error(errors):
+    raise config_check.ConfigError("invalid config:\n  " + "\n  ".join(errors))
 
 
 _check_config()

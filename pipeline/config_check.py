@@ -1,0 +1,211 @@
+"""Checks of the workflow config before any job runs (called from the Snakefile).
+
+- ``check_files``: each config file reads as strict YAML: a syntax error names the file, line
+  and column; a key given twice is an error naming the key.
+- ``coerce_command_line``: Snakemake reads the values inside lists and dicts of ``--config``
+  as strings (``seeds=[0]`` -> ``['0']``); they are read again as YAML, so that a value on the
+  command line means what the same YAML in a file means.
+- ``check_values``: every number finite, then every scene the study will run is built from the
+  config and validated by the solver (``solver.validation.prepare_scene``) with stand-in grains
+  of the grading's smallest radius (the specimen stores do not exist yet): a time step above
+  dt_c/10, a membrane spacing that lets grains through, a displacement beyond the box are
+  refused here instead of inside a job.
+
+``python -m pipeline.config_check FILE...`` runs the file checks (the line of a syntax error in
+a ``--configfile``, which Snakemake reads itself before the workflow starts).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from solver.inputs import InputFileError, nonfinite_messages, parse_yaml_value, read_input_file
+
+SIDES = ("left", "right", "bottom", "top")
+
+
+class ConfigError(ValueError):
+    """A workflow config that cannot run: the message names the file or field."""
+
+
+def check_files(paths) -> None:
+    """Read every config file strictly; ConfigError naming the file, line and column of a
+    syntax error or a repeated key, or a missing file."""
+    for path in paths:
+        try:
+            read_input_file(str(path), "config")
+        except InputFileError as exc:
+            raise ConfigError(str(exc)) from None
+
+
+def _reparse(value):
+    if isinstance(value, str):
+        return parse_yaml_value(value)
+    if isinstance(value, list):
+        return [_reparse(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _reparse(v) for k, v in value.items()}
+    return value
+
+
+def coerce_command_line(config: dict, overrides, _nested=False) -> dict:
+    """Read the strings inside lists and dicts of ``--config`` (``overrides``, as Snakemake
+    parsed them) again as YAML, in place in ``config``; returns ``config``. A top-level
+    ``key=value`` Snakemake has typed already (int, float, bool, else str)."""
+    for key, value in dict(overrides or {}).items():
+        if isinstance(value, dict) and isinstance(config.get(key), dict):
+            coerce_command_line(config[key], value, _nested=True)
+        elif isinstance(value, (list, dict)) or (_nested and isinstance(value, str)):
+            config[key] = _reparse(value)
+    return config
+
+
+# where a scene field comes from in the config (pipeline/scenarios.py builds the scenes)
+_CONFIG_SOURCE = (
+    ("time_step", "numerics.time_step"),
+    ("allow_large_time_step", "numerics.allow_large_time_step"),
+    ("neighbour.skin", "numerics.neighbour_skin"),
+    ("guards.", "numerics.guards"),
+    ("membrane.", "membrane"),
+    ("material.", "material"),
+    ("record.", "record"),
+    ("box.", "specimen.box"),
+)
+
+
+def config_source(label: str, message: str) -> str:
+    """The config block a solver message about a study scene points back to."""
+    field = (
+        message.split("scene field '", 1)[1].split("'", 1)[0] if "scene field '" in message else ""
+    )
+    for prefix, source in _CONFIG_SOURCE:
+        if field.startswith(prefix):
+            return source
+    if field.startswith("stages."):
+        kind, case = label.split(" ", 1)
+        scenario = case.split("/", 1)[0]
+        return "biaxial" if kind == "biaxial" else f"scenarios.{scenario}"
+    return "specimen (grading, box)" if "particle" in field else "the config"
+
+
+def standin_particles(config: dict) -> dict:
+    """One grain of the grading's smallest radius at the box centre: what sets dt_c and the
+    membrane spacing limit of every scene of the study."""
+    from solver.grading import parse_grading
+
+    r_min = float(parse_grading(config["specimen"].get("grading")).radius_range[0])
+    box = config["specimen"]["box"]
+    one = np.ones(1)
+    return {
+        "x": one * 0.5 * (box["left"] + box["right"]),
+        "y": one * 0.5 * (box["bottom"] + box["top"]),
+        "radius": one * r_min,
+        "vx": None,
+        "vy": None,
+        "omega": None,
+        "kind": None,
+    }
+
+
+def study_scenes(config: dict):
+    """(label, scene) of every compaction and biaxial scene of the study, for the first seed,
+    built from the config (the biaxial ones on a stand-in compacted state)."""
+    from pipeline import scenarios, targets
+    from solver.grading import parse_grading
+
+    seed = int(config["seeds"][0])
+    box = config["specimen"]["box"]
+    radius_range = parse_grading(config["specimen"].get("grading")).radius_range
+    d50 = float(radius_range[0] + radius_range[1])
+    for case in targets.compaction_cases(config):
+        label = f"compaction {case.scenario}/{case.case}"
+        yield (
+            label,
+            scenarios.compaction_scene(config, case.scenario, case.speed, seed, "(specimen store)"),
+        )
+    biaxial = {(c.scenario, c.case) for c in targets.biaxial_cases(config)}
+    for case in targets.compaction_cases(config):
+        if (case.scenario, case.case) not in biaxial:
+            continue
+        moved = 0.0
+        if case.scenario in ("walls", "combined"):
+            moved = float(config["scenarios"][case.scenario]["displacement"])
+        compacted = {s: float(box[s]) for s in SIDES}
+        for side, sign in zip(SIDES, (1.0, -1.0, 1.0, -1.0), strict=True):
+            compacted[side] += sign * moved
+        state = scenarios.CompactedState(
+            box=compacted, d50=d50, membranes=case.scenario != "walls", seed=seed
+        )
+        label = f"biaxial {case.scenario}/{case.case}"
+        yield (
+            label,
+            scenarios.biaxial_scene_from_state(config, case.scenario, "(compacted store)", state),
+        )
+
+
+def check_values(config: dict) -> None:
+    """ConfigError listing every non-finite number of the config and every study scene the
+    solver refuses (with the scene's label)."""
+    from solver.inputs import SceneError
+    from solver.validation import prepare_scene
+
+    errors = nonfinite_messages(config, "config")
+    if not errors:
+        particles = standin_particles(config)
+        refused = set()
+        for label, scene in study_scenes(config):
+            case = label.split(" ", 1)[1]
+            if case in refused:  # its biaxial scene is built from the refused compaction
+                continue
+            try:
+                prepare_scene(scene, particles=particles)
+            except (SceneError, ValueError) as exc:
+                refused.add(case)
+                errors.append(
+                    f"{label} (from config {config_source(label, str(exc))}): the solver "
+                    f"refuses its scene: {exc}"
+                )
+    if errors:
+        raise ConfigError("invalid config:\n  " + "\n  ".join(errors))
+
+
+def exit_on_error(check, *args):
+    """Run ``check(*args)``; on a ConfigError (or Snakemake's schema WorkflowError) end the
+    process with the message alone: a config mistake is not a program error, so no
+    traceback."""
+    from snakemake.exceptions import WorkflowError
+
+    try:
+        return check(*args)
+    except (ConfigError, WorkflowError) as exc:
+        sys.exit(f"error: {exc}")
+
+
+def check_config(config: dict, overrides, schema: str) -> dict:
+    """Everything after the files are read: ``--config`` values re-read as YAML, the schema
+    (Snakemake's validate), finite numbers, the study's scenes through the solver."""
+    from snakemake.utils import validate
+
+    coerce_command_line(config, overrides)
+    validate(config, schema)
+    check_values(config)
+    return config
+
+
+def main(argv=None) -> int:
+    """``python -m pipeline.config_check FILE...``: the file checks; 0 when all pass."""
+    paths = sys.argv[1:] if argv is None else argv
+    try:
+        check_files(paths)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(f"{path}: readable")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
