@@ -1,0 +1,145 @@
+"""The workflow config is refused before any job when a job would fail or give nonsense:
+--config values mean what the same YAML means in a file, config files read strictly (line
+and column of a syntax error, a key given twice), every number finite, and every scene of
+the study passes the solver's own validation."""
+
+from __future__ import annotations
+
+import copy
+import math
+import subprocess
+import sys
+
+import pytest
+from workflow_helpers import ROOT, snakemake
+
+from pipeline.config_check import (
+    ConfigError,
+    check_files,
+    check_values,
+    coerce_command_line,
+    study_scenes,
+)
+
+
+def test_the_readme_example_dry_run_works():
+    """README: ``snakemake -n --config 'seeds=[0]'`` (Snakemake hands the 0 over as '0')."""
+    res = snakemake("-n", "--nolock", "--config", "seeds=[0]")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "is not of type" not in res.stdout + res.stderr
+
+
+def test_command_line_values_are_read_as_yaml():
+    config = {"seeds": ["0"], "numerics": {"time_step": "3e-6", "guards": {"a": "0.5"}}}
+    overrides = {
+        "seeds": ["0", "1"],
+        "numerics": {"time_step": "1e-7", "guards": {"a": ".nan"}},
+        "results_dir": "results/x",
+    }
+    coerce_command_line(config, overrides)
+    assert config["seeds"] == [0, 1]
+    assert config["numerics"]["time_step"] == 1e-7
+    assert math.isnan(config["numerics"]["guards"]["a"])
+    assert "results_dir" not in config  # top-level values Snakemake typed itself are kept
+
+
+@pytest.mark.parametrize("name", ["study_config", "quick_config"])
+def test_the_shipped_configs_pass_and_every_scene_is_checked(name, request):
+    config = request.getfixturevalue(name)
+    check_values(config)
+    labels = [label for label, _ in study_scenes(config)]
+    assert any(label.startswith("compaction membrane") for label in labels)
+    assert any(label.startswith("biaxial walls") for label in labels)
+
+
+def _set(config, path, value):
+    node = config
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+
+
+BAD = [
+    (("material", "friction", "particle_particle"), math.nan,
+     ["config field 'material.friction.particle_particle'", "not a finite number"]),
+    (("biaxial", "pressure"), math.inf, ["config field 'biaxial.pressure'", "inf"]),
+    (("scenarios", "walls", "speeds"), [0.2, math.nan], ["'scenarios.walls.speeds.1'"]),
+    (("numerics", "time_step"), 1.0e-4,
+     ["from config numerics.time_step", "'time_step'", "dt_c/10"]),
+    (("membrane", "spacing"), 5.0e-3, ["from config membrane", "'membrane.spacing'"]),
+    (("scenarios", "walls", "displacement"), 0.5,
+     ["compaction walls", "from config scenarios.walls", "beyond the box"]),
+    (("scenarios", "combined", "displacement"), 0.2,
+     ["compaction combined", "scenarios.combined", "beyond the box"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("path, value, fragments", BAD, ids=[".".join(b[0]) for b in BAD])
+def test_values_a_job_would_refuse_are_refused_at_config_check(
+    study_config, path, value, fragments
+):
+    bad = copy.deepcopy(study_config)
+    _set(bad, path, value)
+    with pytest.raises(ConfigError) as info:
+        check_values(bad)
+    message = str(info.value)
+    for fragment in fragments:
+        assert fragment in message
+
+
+def test_a_key_given_twice_is_refused_naming_it(tmp_path):
+    path = tmp_path / "my.yaml"
+    path.write_text("numerics:\n  time_step: 1.0e-7\n  time_step: 2.0e-7\n")
+    with pytest.raises(ConfigError, match=r"my.yaml, line 3, column 3: key 'time_step' is given"):
+        check_files([path])
+
+
+def test_a_syntax_error_names_file_line_and_column(tmp_path):
+    path = tmp_path / "my.yaml"
+    path.write_text("seeds: [0, 1\nresults_dir: x\n")
+    with pytest.raises(ConfigError, match=r"config file .*my.yaml, line \d+, column \d+"):
+        check_files([path])
+    res = subprocess.run(
+        [sys.executable, "-m", "pipeline.config_check", str(path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert res.returncode == 2 and "line" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_missing_config_file_is_named(tmp_path):
+    with pytest.raises(ConfigError, match="no such file"):
+        check_files([tmp_path / "none.yaml"])
+
+
+def _no_traceback(text):
+    return "Traceback" not in text and 'File "' not in text
+
+
+@pytest.mark.parametrize(
+    "content, fragments",
+    [
+        ("material: {friction: {particle_particle: .nan}}\n",
+         ["'material.friction.particle_particle'", "not a finite number"]),
+        ("numerics: {time_step: 1.0e-4}\n", ["numerics.time_step", "dt_c/10"]),
+        ("seeds: [0]\nseeds: [1]\n", ["key 'seeds' is given twice"]),
+    ],
+    ids=["nan", "time-step", "duplicate-key"],
+)  # fmt: skip
+def test_the_dry_run_stops_with_the_message_alone(tmp_path, content, fragments):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(content)
+    res = snakemake("-n", "--nolock", "--configfile", str(bad))
+    out = res.stdout + res.stderr
+    assert res.returncode != 0
+    assert all(f in out for f in fragments), out
+    assert _no_traceback(out), out
+    assert "rule compact" not in out
+
+
+def test_a_bad_value_on_the_command_line_is_refused_like_one_in_a_file():
+    res = snakemake("-n", "--nolock", "--config", "numerics={time_step: 1e-4}")
+    out = res.stdout + res.stderr
+    assert res.returncode != 0
+    assert "numerics.time_step" in out and "dt_c/10" in out and _no_traceback(out)
