@@ -35,7 +35,7 @@ def _open_group(path, group_name):
                 f"{field}: {path} is a run store; give scene field 'particles.group' "
                 f"(e.g. group: final; groups there: {sorted(root.group_keys())})"
             )
-        return root, field
+        return root, f"{field} ({path})"
     if group_name not in root:
         groups = sorted(root.group_keys())
         raise SceneError(
@@ -89,8 +89,8 @@ def check_particle_arrays(data):
     for key in ("y", "radius", *MOTION_KEYS, "kind"):
         if data[key] is not None and data[key].shape != (n,):
             raise SceneError(
-                f"scene field 'particles.{key}': {data[key].shape[0] if data[key].ndim else 1} "
-                f"entries, but particles.x has {n}: give one value per particle"
+                f"scene field 'particles.{key}': {data[key].size} value(s), but particles.x "
+                f"has {n}: give one value per particle (a shorter list is not broadcast)"
             )
     for key in MOTION_KEYS:
         if data[key] is None:
@@ -103,7 +103,7 @@ def check_particle_arrays(data):
             i = _first_bad(bad)
             raise SceneError(
                 f"scene field 'particles.{key}.{i}': {data[key][i]} is not a finite number "
-                f"({int(bad.sum())} entries are not)"
+                f"({int(bad.sum())} of {n} entries are not finite)"
             )
     bad = data["radius"] <= 0.0
     if bad.any():

@@ -104,7 +104,7 @@ def check_geometry(scene, data):
             raise SceneError(
                 f"scene field 'particles': particle {k} at ({x[k]:.6g}, {y[k]:.6g}) m lies "
                 f"outside the box (box.{side} = {box[side]:.6g} m); "
-                f"{int(outside.sum())} particles do"
+                f"{int(outside.sum())} of {len(x)} particles lie outside"
             )
         cut = grains & ((radius - inside) / radius > limit)
         if cut.any():
@@ -113,7 +113,8 @@ def check_geometry(scene, data):
                 f"scene field 'box.{side}' = {box[side]:.6g} m cuts through particle {k} "
                 f"(({x[k]:.6g}, {y[k]:.6g}) m, r = {radius[k]:.3g} m): it overlaps the wall by "
                 f"{(radius[k] - inside[k]) / radius[k]:.3g} of its radius, above "
-                f"guards.max_overlap_fraction = {limit}; {int(cut.sum())} particles are cut"
+                f"guards.max_overlap_fraction = {limit}; "
+                f"{int(cut.sum())} of {len(x)} particles are cut"
             )
 
 

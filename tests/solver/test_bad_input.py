@@ -148,11 +148,12 @@ SCENE_CASES = [
     ("axial-strain-no-wall-moves", axial_without_moving_walls,
      ["'stages.0.stop.axial_strain'", "never reached"]),
     # 4. tracebacks before
-    ("kind-shorter-than-x", kinds([0, 0, 0]), ["'particles.kind'", "3 entries", "16"]),
+    ("kind-shorter-than-x", kinds([0, 0, 0]), ["'particles.kind'", "3 value(s)", "has 16"]),
     ("every-particle-kind-1", kinds([1] * 16), ["'particles.kind'", "every particle"]),
     ("kind-2", kinds([0] * 7 + [2] + [0] * 8), ["'particles.kind.7'", "not one of [0, 1]"]),
     # 5. silently accepted before
-    ("vx-length-1", put(("particles", "vx"), [0.3]), ["'particles.vx'", "1 entries"]),
+    ("vx-length-1", put(("particles", "vx"), [0.3]),
+     ["'particles.vx'", "1 value(s)", "not broadcast"]),
     ("membranes-with-left-wall-speed",
      with_membranes(left={"mode": "velocity", "velocity": 0.1}),
      ["'stages.0.walls.left'", "membranes replace"]),
