@@ -143,3 +143,31 @@ def test_a_bad_value_on_the_command_line_is_refused_like_one_in_a_file():
     out = res.stdout + res.stderr
     assert res.returncode != 0
     assert "numerics.time_step" in out and "dt_c/10" in out and _no_traceback(out)
+
+
+def test_a_broken_workflow_config_file_stops_the_dry_run_with_its_line(tmp_path):
+    """config/config.yaml (the Snakefile's own configfile) with a syntax error: the dry run
+    names the file, line and column, without a traceback."""
+    (tmp_path / "config").mkdir()
+    text = (ROOT / "config" / "config.yaml").read_text().replace("seeds: [0, 1, 2]", "seeds: [0, 1")
+    assert text != (ROOT / "config" / "config.yaml").read_text()
+    (tmp_path / "config" / "config.yaml").write_text(text)
+    (tmp_path / "config" / "config.schema.yaml").write_text(
+        (ROOT / "config" / "config.schema.yaml").read_text()
+    )
+    res = snakemake("-n", "--nolock", cwd=tmp_path)
+    out = res.stdout + res.stderr
+    assert res.returncode != 0
+    assert "config file config/config.yaml, line" in out and "column" in out, out
+    assert _no_traceback(out)
+
+
+@pytest.mark.parametrize("name", ["study_config", "quick_config"])
+def test_no_stage_of_the_study_is_unbounded(name, request):
+    """Every stage of every study scene ends by a time, a time limit or a step bound."""
+    from solver.scene import load_scene
+
+    for label, scene in study_scenes(request.getfixturevalue(name)):
+        for stage in load_scene(scene)["stages"]:
+            stop = stage["stop"]
+            assert {"time", "max_time", "max_steps"} & stop.keys(), (label, stage["name"])

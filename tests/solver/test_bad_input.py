@@ -400,3 +400,27 @@ def test_an_out_path_that_is_a_file_is_refused_before_step_1(dem, tmp_path, caps
     assert "plain file" in err and str(out) in err and "Traceback" not in err
     assert not os.path.exists(str(out) + ".partial")
     assert out.read_text() == "something else"
+
+
+@pytest.mark.parametrize(
+    "stop",
+    [
+        {"displacement": 0.5e-3},
+        {"axial_strain": 0.01},
+        {"displacement": 0.5e-3, "axial_strain": 0.01},
+        {"time": 1e-3},
+        {"kinetic_energy_fraction": 1e-3, "max_time": 1e-2},
+        {"kinetic_energy_threshold": 1e-9, "max_time": 1e-2},
+    ],
+    ids=["displacement", "axial-strain", "both", "time", "at-rest", "threshold"],
+)
+@pytest.mark.parametrize("mode", ["velocity", "force"])
+def test_no_stage_is_unbounded(dem, stop, mode):
+    """Whatever the stop and the wall mode, a loaded stage ends by a time, a time limit or a
+    step bound."""
+    scene = base_scene(dem)
+    if mode == "force":
+        scene["stages"][0]["walls"] = {side: {"mode": "force"} for side in ("bottom", "top")}
+    scene["stages"][0]["stop"] = dict(stop)
+    loaded = load_scene(scene)["stages"][0]["stop"]
+    assert {"time", "max_time", "max_steps"} & loaded.keys()
