@@ -763,7 +763,7 @@ def run_timed(scene: dict, store: str, repeats: int = 1) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                summary = run_scene(scene, store, resume=False, progress="none")
+                summary = run_scene(scene, store, resume=False, progress="none", overwrite=True)
             except UnstableRunError:
                 summary = read_attrs(store)
         if best is None or summary["wall_clock_s"] < best["wall_clock_s"]:
