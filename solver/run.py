@@ -468,6 +468,8 @@ class Simulation:
         for key in ("time", "max_time"):
             if key in stop:
                 parts.append(stage_time / stop[key])
+        if "max_steps" in stop:  # the bound: a stop that is never met still ends
+            parts.append((self.step - self.stage_start_step) / stop["max_steps"])
         if "axial_strain" in stop:
             height = self.walls.position[3] - self.walls.position[2]
             parts.append((self.stage_height0 - height) / self.stage_height0 / stop["axial_strain"])
