@@ -100,7 +100,7 @@ def test_cycle_finder_finds_a_planted_circle():
 
 def test_graph_sees_relative_and_function_local_imports():
     graph = import_graph()
-    assert "solver.store" in graph["solver.scene"]  # from .store import ...
+    assert "solver.store" in graph["solver.particle_input"]  # from .store import ...
     assert "solver.kernels.step" in graph["solver.run"]
     assert "pipeline.measures" in graph["pipeline.checks"]
     assert "benchmarks.cases" in graph["benchmarks.timing"]

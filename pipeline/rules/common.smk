@@ -1,7 +1,7 @@
 # Helpers shared by the rules: paths, target lists, params and resources from the config,
 # then those of the numerics studies (last section). The logic lives in pipeline/targets.py,
 # pipeline/scenarios.py and pipeline/numerics/; these are thin adapters.
-from pipeline import scenarios, targets
+from pipeline import config_check, scenarios, targets
 from pipeline.numerics import accuracy as numerics_accuracy
 from pipeline.numerics import stability as numerics_stability
 from pipeline.numerics import study as numerics_study
@@ -46,7 +46,11 @@ def _check_config():
         if not any(abs(float(v) - float(s)) <= 1e-12 for s in config["scenarios"]["walls"]["speeds"]):
             errors.append(f"biaxial.walls_speeds: {v} m/s is not one of scenarios.walls.speeds")
     if errors:
-        raise ValueError("invalid config:\n  " + "\n  ".join(errors))
+        config_check.exit_on_error(_raise_config_error, errors)
+
+
+def _raise_config_error(errors):
+    raise config_check.ConfigError("invalid config:\n  " + "\n  ".join(errors))
 
 
 _check_config()
