@@ -92,9 +92,11 @@ class Simulation:
         self.density = mat["density"]
         self.thickness = mat["thickness"]
         kind = data["kind"]
-        self.dt = float(sc["time_step"])
+        # time_step: auto sets dt from the packing's highest mode (solver/spectrum.py)
+        self.auto_time_step = sc["time_step"] == "auto"
+        self.dt = math.nan if self.auto_time_step else float(sc["time_step"])
         self.dt_c, self.dt_c_reason = critical_time_step(sc, data["radius"], kind)
-        if self.dt > self.dt_c / 10.0:
+        if not self.auto_time_step and self.dt > self.dt_c / 10.0:
             msg = (
                 f"time_step {self.dt:.3e} s exceeds dt_c/10 = {self.dt_c / 10:.3e} s "
                 f"(dt_c = {self.dt_c:.3e} s from the {self.dt_c_reason})"
@@ -184,6 +186,9 @@ class Simulation:
         # energies below this are round-off for the guard: a millionth of the energy of a
         # contact compressed by the smallest radius
         self.energy_floor = 1e-6 * self.material.normal_stiffness * self.grain_radius_min**2
+        if self.auto_time_step:  # until the first state is built: the single contacts'
+            self._auto_records = 0
+            self.dt = self._auto_dt(packing=False)
 
     # -- assembly ---------------------------------------------------------------------
     def _set_particles(self, x, y, radius, vx, vy, omega, kind, angle=None):
@@ -344,6 +349,40 @@ class Simulation:
             g[1, rows] = p.velocity[rows] * self.dt
             g[2, rows] = accel[rows] * 0.5 * self.dt**2
             g[3:, rows] = 0.0
+
+    # -- time_step: auto ---------------------------------------------------------------
+    AUTO_TIME_STEP = {"safety": 0.5, "every_records": 10, "estimate": "eigenvalue"}
+
+    def _auto_settings(self):
+        return {**self.AUTO_TIME_STEP, **self.scene.get("auto_time_step", {})}
+
+    def _auto_dt(self, packing=True):
+        """safety x the smallest stable dt of the packing's highest mode and the stiffest
+        single contacts (solver.spectrum.auto_time_step), s."""
+        from .spectrum import auto_time_step, simulation_spectrum, single_contact_modes
+
+        opts = self._auto_settings()
+        p = self.particles
+        membrane_mass = None
+        if self.membrane is not None:
+            r_m = self.membrane["radius"]
+            membrane_mass = self.membrane["density"] * math.pi * r_m**2 * self.thickness
+        modes = single_contact_modes(p.mass[p.kind == 0], self.material, membrane_mass)
+        spectrum = None
+        if packing:
+            spectrum = simulation_spectrum(self, eigen=opts["estimate"] == "eigenvalue")
+        name = "gear5" if self.integrator == GEAR5 else "verlet"
+        alpha0 = float(self.scene["integrator"]["alpha0"])
+        return auto_time_step(spectrum, modes, name, alpha0, opts["safety"], opts["estimate"])
+
+    def _update_time_step(self):
+        """Re-estimate dt of time_step: auto; Gear's scaled derivatives follow it."""
+        new = self._auto_dt()
+        if new != self.dt:
+            if self.integrator == GEAR5:
+                for k in range(1, 6):
+                    self.particles.gear[k] *= (new / self.dt) ** k
+            self.dt = new
 
     def _pressure_now(self):
         from .kernels.walls import table_value
@@ -585,6 +624,8 @@ class Simulation:
                 "membrane_right_x": membrane_x["right"],
             }
         )
+        if self.auto_time_step:
+            record["time_step"] = self.dt
         self._energy_excess = (energy - self.energy0) + lost - work
         self._energy_scale = max(abs(work), self.energy0, 0.0)
         return record
@@ -670,6 +711,8 @@ class Simulation:
             "wall_seconds": float(self.wall_seconds),
             "rebuilds": int(getattr(self, "rebuilds", 0)),
         }
+        if self.auto_time_step:
+            attrs.update(time_step=self.dt, auto_records=self._auto_records)
         return arrays, attrs
 
     def restore(self, arrays, attrs):
@@ -694,6 +737,9 @@ class Simulation:
         self.rest_length = self.membranes.rest_length
         self.wall_seconds = attrs["wall_seconds"]
         self.rebuilds = attrs.get("rebuilds", 0)
+        if self.auto_time_step:
+            self.dt = attrs["time_step"]
+            self._auto_records = attrs["auto_records"]
         self._begin_stage(attrs["stage_index"], fresh=False)
 
     # -- the loop -----------------------------------------------------------------------
@@ -798,12 +844,18 @@ class Simulation:
         self.advance(n)
         record = self._record()
         self._energy_guard()
+        if self.auto_time_step:
+            self._auto_records += 1
+            if self._auto_records % self._auto_settings()["every_records"] == 0:
+                self._update_time_step()
         return self._stage_finished(record)
 
     def start(self):
         """Prepare the first stage: neighbour list, forces, first record."""
         self._begin_stage(0)
         self._rebuild()
+        if self.auto_time_step:
+            self._update_time_step()
         self._initialise_integrator()
         self._record()
         self._energy_guard()
@@ -851,6 +903,8 @@ class Simulation:
             if self.stage_index + 1 == len(stages):
                 break
             self._begin_stage(self.stage_index + 1)
+            if self.auto_time_step:  # membranes may have come in
+                self._update_time_step()
         self.wall_seconds = wall_base + wallclock.perf_counter() - t0
 
 

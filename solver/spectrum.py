@@ -271,14 +271,53 @@ def stable_omega_dt(integrator, zeta=0.0, alpha0=3.0 / 16.0):
     return lo
 
 
+def single_contact_modes(grain_mass, material, membrane_mass=None):
+    """The stiffest single-contact modes a state can form: ``[(omega rad/s, zeta), ...]``.
+
+    The smallest grain on a wall and the two smallest grains together, normal and (with
+    friction) tangential-rotational (w^2 = 3 k_t (1/m1 + 1/m2) for I = m r^2/2); with
+    membranes (``membrane_mass`` kg) the chain's alternating mode 2 sqrt(k_b/m_m) and a
+    membrane particle on its two bonds and a contact. They bound the time step where the
+    packing has few contacts or a new contact would be stiffer than its highest mode.
+    """
+    mat = material
+    m = np.sort(np.asarray(grain_mass, dtype=np.float64))
+    m1, m2 = float(m[0]), float(m[min(1, m.size - 1)])
+    inv = 1.0 / m1 + 1.0 / m2
+    modes = []
+
+    def add(omega_squared, damping_rate):
+        omega = math.sqrt(omega_squared)
+        modes.append((omega, damping_rate / (2.0 * omega)))
+
+    add(mat.normal_stiffness / m1, mat.normal_damping)
+    add(mat.normal_stiffness * inv, mat.normal_damping)
+    if mat.friction_particle_wall > 0.0:
+        add(3.0 * mat.tangential_stiffness / m1, 3.0 * mat.tangential_damping)
+    if mat.friction_particle_particle > 0.0:
+        add(3.0 * mat.tangential_stiffness * inv, 3.0 * mat.tangential_damping)
+    if membrane_mass is not None:
+        mm = float(membrane_mass)
+        add(4.0 * mat.bond_stiffness / mm, 2.0 * mat.bond_damping)
+        add((4.0 * mat.bond_stiffness + mat.normal_stiffness) / mm,
+            2.0 * mat.bond_damping + mat.normal_damping)  # fmt: skip
+        if mat.friction_particle_membrane > 0.0:
+            add(3.0 * mat.tangential_stiffness * (1.0 / mm + 1.0 / m1),
+                3.0 * mat.tangential_damping)  # fmt: skip
+    return modes
+
+
 def packing_time_step(spectrum, integrator, alpha0=3.0 / 16.0, estimate="eigenvalue"):
     """The largest stable time step [s] of a packing: ``stable_omega_dt`` at the highest
     mode's damping ratio over its frequency (the eigenvalue, or the bound with
-    ``estimate="bound"``, which ignores damping: zeta of the bound is unknown)."""
-    if estimate == "bound":
-        omega, zeta = spectrum["omega_bound"], 0.0
-    else:
-        omega, zeta = spectrum["omega_max"], spectrum["zeta"]
+    ``estimate="bound"``, which takes the eigenvalue's damping ratio if known, else none)."""
+    zeta = spectrum["zeta"] if math.isfinite(spectrum["zeta"]) else 0.0
+    omega = spectrum["omega_bound"] if estimate == "bound" else spectrum["omega_max"]
+    return mode_time_step(omega, zeta, integrator, alpha0)
+
+
+def mode_time_step(omega, zeta, integrator, alpha0=3.0 / 16.0):
+    """The largest stable time step [s] on one mode of ``omega`` [rad/s], ``zeta`` [-]."""
     if not omega > 0.0:
         return math.inf
     # the damping ratio is rounded so that the cache sees few distinct values
@@ -290,10 +329,13 @@ def packing_time_step(spectrum, integrator, alpha0=3.0 / 16.0, estimate="eigenva
 TIME_STEP_GRID = 16
 
 
-def auto_time_step(spectrum, integrator, alpha0, safety, estimate="eigenvalue"):
-    """The time step of ``time_step: auto`` [s]: safety x the packing's limit, rounded down
-    to the grid 2^(k/16) s. ``integrator`` "verlet" or "gear5"; safety in (0, 1]."""
-    dt = safety * packing_time_step(spectrum, integrator, alpha0, estimate)
-    if not math.isfinite(dt):
-        return math.inf
+def auto_time_step(spectrum, modes, integrator, alpha0, safety, estimate="eigenvalue"):
+    """The time step of ``time_step: auto`` [s]: ``safety`` x the smallest of the packing's
+    limit (``spectrum``: a :func:`packing_spectrum` result, or None) and the limits of the
+    single-contact ``modes`` (:func:`single_contact_modes`), rounded down to the grid
+    2^(k/16) s. ``integrator`` "verlet" or "gear5"; safety in (0, 1]."""
+    limits = [mode_time_step(w, z, integrator, alpha0) for w, z in modes]
+    if spectrum is not None:
+        limits.append(packing_time_step(spectrum, integrator, alpha0, estimate))
+    dt = safety * min(limits)
     return 2.0 ** (math.floor(TIME_STEP_GRID * math.log2(dt)) / TIME_STEP_GRID)
