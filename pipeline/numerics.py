@@ -812,6 +812,10 @@ def run_sweep(config: dict, specimen_store: str, integrator: str, out_dir: str) 
             }
         )
         print(f"{integrator} {step['label']}: {res}", flush=True)
+    # time_step: auto, one more entry (pipeline/packing_limits.py)
+    from pipeline.packing_limits import run_auto_entry
+
+    rows.append(run_auto_entry(config, specimen_store, integrator, out_dir, dt_c, seed))
     return pd.DataFrame(rows)
 
 
@@ -1048,6 +1052,8 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
     margin = float(acc["stability_margin"])
     paper = acc["paper"]
     theory = study_theory_limits(config)
+    # time_step: auto is reported beside the fixed steps, not recommended among them
+    table = table[table["time_step_label"] != "auto"]
     per = []
     for (integ, label), g in table.groupby(["integrator", "time_step_label"]):
         micro = g[g["scale"] == "micro"]
@@ -1815,6 +1821,10 @@ def write_stability(cell_tables: list[str], outputs: dict, dpi: int = 150) -> di
 
     cells = pd.concat([pd.read_csv(p) for p in cell_tables], ignore_index=True)
     limits = stability_limits(cells)
+    # the loaded packing's own limit beside the single-contact theory (pipeline/packing_limits.py)
+    from pipeline.packing_limits import add_packing_limits
+
+    limits = add_packing_limits(limits, cells)
     Path(outputs["map"]).parent.mkdir(parents=True, exist_ok=True)
     cells.to_csv(outputs["map"], index=False)
     limits.to_csv(outputs["limits"], index=False)

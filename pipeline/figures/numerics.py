@@ -54,7 +54,8 @@ GUARD_LETTERS = {"overlap": "O", "energy": "E", "non-finite": "N", "other": "?"}
 def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
     """Error against the compaction run time, log-log, one line per integrator, one panel
     per metric; the tolerance (dashed), the seed spread (grey band top) and the chaos floor
-    (dotted) where they apply; the paper's choice (star) and the recommendation (ring)."""
+    (dotted) where they apply; the paper's choice (star) and the recommendation (ring);
+    ``time_step: auto`` (label ``auto``) as a cross of its integrator's colour."""
     d = table[table["metric"].isin(FIGURE_METRICS)].copy()
     d = d[(d["error"] > 0) & np.isfinite(d["error"]) & (d["wall_clock_s"] > 0)]
     d["integrator"] = d["integrator"].map(INTEGRATOR_LABELS).fillna(d["integrator"])
@@ -70,6 +71,9 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
     order = [o for o in order if o in set(d["integrator"])]
     for ax, metric in zip(axes, metrics, strict=False):
         m = d[d["metric"] == metric].sort_values("time_step", ascending=False)
+        # time_step: auto is drawn as a cross of its integrator's colour, off the lines
+        auto = m[m["time_step_label"] == "auto"]
+        m = m[m["time_step_label"] != "auto"]
         sns.lineplot(
             data=m,
             x="wall_clock_s",
@@ -85,6 +89,10 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
             ax=ax,
             legend=ax is axes[0],
         )
+        palette = dict(zip(order, sns.color_palette(n_colors=len(order)), strict=True))
+        for label, point in auto.groupby("integrator"):
+            ax.scatter(point["wall_clock_s"], point["error"], marker="X", s=70,
+                       color=palette.get(label, "k"), edgecolors="k", lw=0.6, zorder=6)  # fmt: skip
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
@@ -120,7 +128,10 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
         ax.set_axis_off()
     if axes[0].get_legend() is not None:
         axes[0].legend(fontsize=7, title=None)
-    title = "Work-precision: error against run time (time steps dt_c/5 ... dt_c/500 and 1e-7 s)"
+    title = (
+        "Work-precision: error against run time (time steps dt_c/5 ... dt_c/500 and 1e-7 s; "
+        "crosses: time_step: auto)"
+    )
     if rec:
         title += (
             f"\nrecommended (ring): {INTEGRATOR_LABELS.get(rec['integrator'])} at "
@@ -135,7 +146,8 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
 def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
     """One panel per integrator: cases (rows) x dt/dt_c (columns), coloured by outcome
     (stable, stopped by a guard: O overlap, E energy, N non-finite; refused; blown up without
-    a guard). Black bars: the single-contact theory limit (strict); grey: practical."""
+    a guard). Black bars: the single-contact theory limit (strict); grey: practical; red: the
+    loaded packing's limit (``packing_limit``, where the limits have it)."""
     integrators = list(dict.fromkeys(cells["integrator"]))
     cases = list(dict.fromkeys(cells["case"]))
     fractions = sorted(cells["dt_over_dtc"].unique())
@@ -176,8 +188,12 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
             lim = limits[limits["integrator"] == integ]
             for _, row in lim.iterrows():
                 i = cases.index(row["case"])
-                for col, colour in (("theory_limit", "k"), ("theory_practical_limit", "0.45")):
-                    v = row[col]
+                for col, colour in (
+                    ("theory_limit", "k"),
+                    ("theory_practical_limit", "0.45"),
+                    ("packing_limit", "tab:red"),
+                ):
+                    v = row.get(col, np.nan)
                     if np.isfinite(v) and v > 0:
                         x = float(
                             np.interp(
@@ -197,7 +213,7 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
     fig.legend(handles=handles, loc="outside lower center", ncol=len(cats), fontsize=8)
     fig.suptitle(
         "Stability map (letters: guard that stopped the run; bars: single-contact "
-        "theory, black strict, grey practical)",
+        "theory, black strict, grey practical; red: the packing's highest mode)",
         fontsize=9,
     )
     return fig
