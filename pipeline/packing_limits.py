@@ -99,16 +99,18 @@ def add_packing_limits(limits: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFram
 # time_step: auto in the work-precision study
 
 AUTO_LABEL = "auto"
-# the record spacing of the auto run is set as for this fixed step (records land near the
-# same wall displacements; F(u) is compared on a common grid of u anyway)
-AUTO_RECORD_FRACTION = 0.2
+# the record spacing of the auto run is set as for this fixed step, dt_c/10 (F(u) is
+# compared on a common grid of u anyway); the time step is re-estimated about
+# AUTO_ESTIMATES times in the run
+AUTO_RECORD_FRACTION = 0.1
+AUTO_ESTIMATES = 20
 
 
 def run_auto_entry(
     config: dict, specimen_store: str, integrator: str, out_dir: str, dt_c: float, seed: int
 ) -> dict:
     """The sweep's ``time_step: auto`` run of ``integrator`` (the solver's default safety
-    factors): a row like the fixed steps', with ``time_step`` the mean step taken [s]
+    factor, re-estimated about ``AUTO_ESTIMATES`` times): a row like the fixed steps', with ``time_step`` the mean step taken [s]
     (simulated time over steps) and label ``auto``."""
     import os
 
@@ -120,6 +122,8 @@ def run_auto_entry(
     )
     scene["name"] = f"accuracy {integrator} dt=auto seed{seed}"
     scene["time_step"] = AUTO_LABEL
+    records = int(acc["macro"]["records"])
+    scene["auto_time_step"] = {"every_records": max(1, records // AUTO_ESTIMATES)}
     store = os.path.join(out_dir, f"{AUTO_LABEL}.zarr")
     res = run_timed(scene, store, acc["macro"]["timing_repeats"])
     attrs = read_attrs(store)

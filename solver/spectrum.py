@@ -320,8 +320,15 @@ def mode_time_step(omega, zeta, integrator, alpha0=3.0 / 16.0):
     """The largest stable time step [s] on one mode of ``omega`` [rad/s], ``zeta`` [-]."""
     if not omega > 0.0:
         return math.inf
-    # the damping ratio is rounded so that the cache sees few distinct values
-    return stable_omega_dt(integrator, round(float(zeta), 4), float(alpha0)) / omega
+    # the limit is taken at the two ends of the damping ratio's interval of a grid of
+    # 0.005, the smaller one: few distinct values reach the cache (each new one costs
+    # about 50 ms), and the limit changes little within an interval
+    low = math.floor(float(zeta) / ZETA_GRID) * ZETA_GRID
+    ends = (round(low, 6), round(low + ZETA_GRID, 6))
+    return min(stable_omega_dt(integrator, z, float(alpha0)) for z in ends) / omega
+
+
+ZETA_GRID = 0.005
 
 
 # the time step is rounded down to a grid of 2^(1/16) (4.4 %): a run does not hinge on the
