@@ -3,11 +3,10 @@ single-contact theory (docs/numerics.md, "Three estimates of the critical time s
 
 For each case and integrator the state is the final one of the cell with the smallest stable
 dt (after loading the walls are held fixed, or the membranes under their pressure, so it is
-the loaded packing at rest). ``solver.spectrum.store_spectrum`` gives its highest mode
-(omega_max, damping ratio zeta) and Gershgorin's bound; the packing limit is the largest
-stable omega dt of the integrator on that damped mode over omega_max (``stability_limit``,
-the single-contact theory's function), in units of the cell's dt_c. Verlet undamped:
-2 / omega_max.
+the loaded packing at rest). ``solver.spectrum.store_spectrum`` gives its highest mode with
+every spring and with the normal springs alone (frequency, damping ratio) and Gershgorin's
+bounds; ``solver.spectrum.packing_time_step`` turns them into the packing limit, in units of
+the cell's dt_c. Verlet undamped: 2 / omega_max.
 """
 
 import math
@@ -44,34 +43,41 @@ def packing_state(cells: pd.DataFrame) -> pd.Series | None:
 
 
 def packing_limits(cells: pd.DataFrame) -> pd.DataFrame:
-    """Per case and integrator: the packing's highest mode and the limits it gives, dt/dt_c.
+    """Per case and integrator: the packing's highest modes and the limits they give, dt/dt_c.
 
     Columns: ``packing_store`` (the state's store), ``packing_contacts``,
-    ``packing_omega_max`` and ``packing_omega_bound`` [rad/s], ``packing_zeta``,
-    ``packing_limit`` (damped, strict), ``packing_limit_undamped`` and
-    ``packing_bound_limit`` (the bound with the eigenvalue's damping ratio).
+    ``packing_omega_max`` and ``packing_omega_bound`` [rad/s] (every spring),
+    ``packing_zeta`` and ``packing_zeta_normal`` (its damping ratio, and the normal dashpots'
+    part), ``packing_normal_omega_max`` [rad/s] and ``packing_normal_zeta`` (the normal
+    springs alone), ``packing_limit`` (``solver.spectrum.packing_time_step``),
+    ``packing_limit_undamped`` (every spring, no damping: 2 / omega_max for Verlet) and
+    ``packing_bound_limit`` (the rule on the bounds).
     """
-    from pipeline.numerics import stability_limit
-    from solver.spectrum import store_spectrum
+    from pipeline.numerics import integrator_scene
+    from solver.spectrum import mode_time_step, packing_time_step, store_spectrum
 
     rows = []
     for (case, integ), g in cells.groupby(["case", "integrator"], sort=False):
         row = {"case": case, "integrator": integ}
         state = packing_state(g)
         if state is not None:
-            spec = store_spectrum(state["store"])
+            spec = integrator_scene(integ)
+            name, alpha0 = spec["name"], float(spec.get("alpha0", 3.0 / 16.0))
+            full = store_spectrum(state["store"])
+            normal = store_spectrum(state["store"], tangential=False)
             dt_c = float(state["dt_c"])
-            zeta = round(float(spec["zeta"]), 6)
-            damped = stability_limit(integ, zeta)
             row.update(
                 packing_store=state["store"],
-                packing_contacts=spec["contacts"],
-                packing_omega_max=spec["omega_max"],
-                packing_omega_bound=spec["omega_bound"],
-                packing_zeta=spec["zeta"],
-                packing_limit=damped / spec["omega_max"] / dt_c,
-                packing_limit_undamped=stability_limit(integ, 0.0) / spec["omega_max"] / dt_c,
-                packing_bound_limit=damped / spec["omega_bound"] / dt_c,
+                packing_contacts=full["contacts"],
+                packing_omega_max=full["omega_max"],
+                packing_omega_bound=full["omega_bound"],
+                packing_zeta=full["zeta"],
+                packing_zeta_normal=full["zeta_normal"],
+                packing_normal_omega_max=normal["omega_max"],
+                packing_normal_zeta=normal["zeta"],
+                packing_limit=packing_time_step(full, normal, name, alpha0) / dt_c,
+                packing_limit_undamped=mode_time_step(full["omega_max"], 0.0, name, alpha0) / dt_c,
+                packing_bound_limit=packing_time_step(full, normal, name, alpha0, "bound") / dt_c,
             )
         rows.append(row)
     return pd.DataFrame(rows)
@@ -110,16 +116,14 @@ def run_auto_entry(
     config: dict, specimen_store: str, integrator: str, out_dir: str, dt_c: float, seed: int
 ) -> dict:
     """The sweep's ``time_step: auto`` run of ``integrator`` (the solver's default safety
-    factor, re-estimated about ``AUTO_ESTIMATES`` times): a row like the fixed steps', with ``time_step`` the mean step taken [s]
-    (simulated time over steps) and label ``auto``."""
+    factor, re-estimated about ``AUTO_ESTIMATES`` times): a row like the fixed steps', with
+    ``time_step`` the mean step taken [s] (simulated time over steps) and label ``auto``."""
     import os
 
     from pipeline.numerics import compaction_scene, read_attrs, run_timed
 
     acc = config["numerics_study"]["accuracy"]
-    scene = compaction_scene(
-        config, specimen_store, integrator, AUTO_RECORD_FRACTION * dt_c, seed
-    )
+    scene = compaction_scene(config, specimen_store, integrator, AUTO_RECORD_FRACTION * dt_c, seed)
     scene["name"] = f"accuracy {integrator} dt=auto seed{seed}"
     scene["time_step"] = AUTO_LABEL
     records = int(acc["macro"]["records"])

@@ -368,12 +368,14 @@ class Simulation:
             r_m = self.membrane["radius"]
             membrane_mass = self.membrane["density"] * math.pi * r_m**2 * self.thickness
         modes = single_contact_modes(p.mass[p.kind == 0], self.material, membrane_mass)
-        spectrum = None
+        spectra = None
         if packing:
-            spectrum = simulation_spectrum(self, eigen=opts["estimate"] == "eigenvalue")
+            eigen = opts["estimate"] == "eigenvalue"
+            # every spring, and the normal springs alone (solver.spectrum.packing_time_step)
+            spectra = (simulation_spectrum(self, eigen), simulation_spectrum(self, eigen, False))
         name = "gear5" if self.integrator == GEAR5 else "verlet"
         alpha0 = float(self.scene["integrator"]["alpha0"])
-        return auto_time_step(spectrum, modes, name, alpha0, opts["safety"], opts["estimate"])
+        return auto_time_step(spectra, modes, name, alpha0, opts["safety"], opts["estimate"])
 
     def _update_time_step(self):
         """Re-estimate dt of time_step: auto; Gear's scaled derivatives follow it."""

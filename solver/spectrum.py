@@ -47,6 +47,7 @@ def packing_spectrum(
     held_dofs=(),
     eigen=True,
     dense_below=DENSE_BELOW,
+    tangential=True,
 ):
     """The highest mode of a state (see the module docstring).
 
@@ -54,10 +55,12 @@ def packing_spectrum(
     inertia [n] kg m^2; wall_position [4] m (left, right, bottom, top lines), wall_active
     [4]; ``material``: a ``solver.kernels.state.Material``; bond_i, bond_j [b]: membrane
     bonds; held_dofs: degrees of freedom 3 i + d with prescribed motion (the chain ends'
-    vertical ones); ``eigen`` False skips the eigenvalue (bound only).
+    vertical ones); ``eigen`` False skips the eigenvalue (bound only); ``tangential`` False
+    leaves the tangential springs and dashpots out (the normal modes alone).
 
     Returns a dict: ``omega_max`` [rad/s] (NaN without ``eigen``), ``omega_bound`` [rad/s],
-    ``zeta`` [-] of the highest mode, ``contacts`` (contacts and bonds that contributed),
+    ``zeta`` [-] of the highest mode, ``zeta_normal`` [-]: the part of it from the normal
+    dashpots and the bonds alone, ``contacts`` (contacts and bonds that contributed),
     ``dofs`` (moving degrees of freedom with stiffness), ``seconds_bound`` and
     ``seconds_eigen`` [s]: the cost of the assembly plus the bound, and of the eigenvalue.
     """
@@ -75,7 +78,7 @@ def packing_spectrum(
     start, neighbour, _ = build_neighbour_list(
         position, radius, kind, 0.0, np.zeros(1, np.int64), empty, np.zeros(0)
     )
-    rows, cols, stiff, damp, contacts = packing_triplets(
+    rows, cols, stiff, damp, is_tangential, contacts = packing_triplets(
         position,
         radius,
         kind,
@@ -96,6 +99,10 @@ def packing_spectrum(
         material.bond_stiffness,
         material.bond_damping,
     )
+    if not tangential:
+        keep_triplet = ~is_tangential
+        rows, cols, stiff, damp = (v[keep_triplet] for v in (rows, cols, stiff, damp))
+        is_tangential = is_tangential[keep_triplet]
     dof_mass = np.stack([mass, mass, np.asarray(inertia, dtype=np.float64)], axis=1).ravel()
     free = np.ones(3 * n, dtype=np.bool_)
     free[np.asarray(list(held_dofs), dtype=np.int64)] = False
@@ -105,6 +112,7 @@ def packing_spectrum(
         "omega_max": math.nan,
         "omega_bound": math.sqrt(bound),
         "zeta": math.nan,
+        "zeta_normal": math.nan,
         "contacts": int(contacts),
         "dofs": 0,
         "seconds_bound": t1 - t0,
@@ -124,11 +132,16 @@ def packing_spectrum(
     size = int(keep.sum())
     shape = (size, size)
     a = sparse.csr_matrix((stiff[use] * scale, (index[rows[use]], index[cols[use]])), shape)
-    c = sparse.csr_matrix((damp[use] * scale, (index[rows[use]], index[cols[use]])), shape)
+    where = (index[rows[use]], index[cols[use]])
+    c = sparse.csr_matrix((damp[use] * scale, where), shape)
+    c_normal = sparse.csr_matrix(
+        (np.where(is_tangential[use], 0.0, damp[use]) * scale, where), shape
+    )
     lam, vec = _largest_eigenpair(a, dense_below)
     omega = math.sqrt(max(lam, 0.0))
     out["omega_max"] = omega
     out["zeta"] = float(vec @ (c @ vec)) / (2.0 * omega) if omega > 0.0 else 0.0
+    out["zeta_normal"] = float(vec @ (c_normal @ vec)) / (2.0 * omega) if omega > 0.0 else 0.0
     out["dofs"] = size
     out["seconds_eigen"] = wallclock.perf_counter() - t1
     return out
@@ -150,7 +163,7 @@ def _largest_eigenpair(a, dense_below):
     return float(lam[0]), vec[:, 0]
 
 
-def simulation_spectrum(sim, eigen=True):
+def simulation_spectrum(sim, eigen=True, tangential=True):
     """:func:`packing_spectrum` of a ``solver.run.Simulation``'s current state."""
     p = sim.particles
     mem = sim.membranes
@@ -168,10 +181,11 @@ def simulation_spectrum(sim, eigen=True):
         mem.bond_j,
         held,
         eigen=eigen,
+        tangential=tangential,
     )
 
 
-def store_spectrum(path, group="final", eigen=True):
+def store_spectrum(path, group="final", eigen=True, tangential=True):
     """:func:`packing_spectrum` of a state kept in a run store (``final`` or a snapshot's
     group path such as ``snapshots/0``), with the scene's material."""
     import zarr
@@ -198,7 +212,7 @@ def store_spectrum(path, group="final", eigen=True):
     sim._set_membranes()
     sim.walls.position[:] = attrs["walls"]
     sim.walls.active[:] = attrs["walls_active"]
-    return simulation_spectrum(sim, eigen=eigen)
+    return simulation_spectrum(sim, eigen=eigen, tangential=tangential)
 
 
 def _runnable(scene):
@@ -307,28 +321,55 @@ def single_contact_modes(grain_mass, material, membrane_mass=None):
     return modes
 
 
-def packing_time_step(spectrum, integrator, alpha0=3.0 / 16.0, estimate="eigenvalue"):
-    """The largest stable time step [s] of a packing: ``stable_omega_dt`` at the highest
-    mode's damping ratio over its frequency (the eigenvalue, or the bound with
-    ``estimate="bound"``, which takes the eigenvalue's damping ratio if known, else none)."""
-    zeta = spectrum["zeta"] if math.isfinite(spectrum["zeta"]) else 0.0
-    omega = spectrum["omega_bound"] if estimate == "bound" else spectrum["omega_max"]
-    return mode_time_step(omega, zeta, integrator, alpha0)
+def packing_time_step(full, normal, integrator, alpha0=3.0 / 16.0, estimate="eigenvalue"):
+    """The largest stable time step [s] of a packing, from its highest mode with every
+    spring (``full``) and with the normal springs alone (``normal``: ``packing_spectrum``
+    with ``tangential=False``), both :func:`packing_spectrum` results (docs/numerics.md):
+
+    min(max(L(w, zeta), L(w, zeta_normal)), L(w_n, zeta_n)), L = :func:`mode_time_step`.
+
+    The tangential dashpots can only raise the limit: an overshoot they drive is capped by
+    the slider (the grain slides), so the full mode is taken at the better of its damping
+    with and without them; the normal dashpots' overshoot is not capped, so the normal
+    modes enter with their damping. ``estimate="bound"``: Gershgorin's bounds in place of the
+    eigenvalues, with the eigenvalues' damping ratios where known (else none).
+    """
+    key = "omega_bound" if estimate == "bound" else "omega_max"
+
+    def ratio(spectrum, name):
+        zeta = spectrum.get(name, math.nan)
+        return zeta if math.isfinite(zeta) else 0.0
+
+    omega = full[key]
+    stiff = max(
+        mode_time_step(omega, ratio(full, "zeta"), integrator, alpha0),
+        mode_time_step(omega, ratio(full, "zeta_normal"), integrator, alpha0),
+    )
+    return min(stiff, mode_time_step(normal[key], ratio(normal, "zeta"), integrator, alpha0))
 
 
 def mode_time_step(omega, zeta, integrator, alpha0=3.0 / 16.0):
     """The largest stable time step [s] on one mode of ``omega`` [rad/s], ``zeta`` [-]."""
     if not omega > 0.0:
         return math.inf
-    # the limit is taken at the two ends of the damping ratio's interval of a grid of
-    # 0.005, the smaller one: few distinct values reach the cache (each new one costs
-    # about 50 ms), and the limit changes little within an interval
-    low = math.floor(float(zeta) / ZETA_GRID) * ZETA_GRID
-    ends = (round(low, 6), round(low + ZETA_GRID, 6))
-    return min(stable_omega_dt(integrator, z, float(alpha0)) for z in ends) / omega
+    # the limit is taken at the two ends of the damping ratio's interval of a logarithmic
+    # grid, the smaller one: few distinct values reach the cache (each new one costs about
+    # 50 ms); Gear-5's limit depends on a small damping ratio strongly, so the grid is
+    # relative (20 points a decade, from 1e-5 up)
+    return min(stable_omega_dt(integrator, z, float(alpha0)) for z in _zeta_ends(zeta)) / omega
 
 
-ZETA_GRID = 0.005
+ZETA_FLOOR = 1e-5
+ZETA_PER_DECADE = 20
+
+
+def _zeta_ends(zeta):
+    """The grid points below and above a damping ratio (0 and ZETA_FLOOR below it)."""
+    zeta = float(zeta)
+    if zeta < ZETA_FLOOR:
+        return (0.0, ZETA_FLOOR)
+    k = math.floor(ZETA_PER_DECADE * math.log10(zeta))
+    return tuple(float(f"{10.0 ** (e / ZETA_PER_DECADE):.12g}") for e in (k, k + 1))
 
 
 # the time step is rounded down to a grid of 2^(1/16) (4.4 %): a run does not hinge on the
@@ -336,13 +377,14 @@ ZETA_GRID = 0.005
 TIME_STEP_GRID = 16
 
 
-def auto_time_step(spectrum, modes, integrator, alpha0, safety, estimate="eigenvalue"):
+def auto_time_step(spectra, modes, integrator, alpha0, safety, estimate="eigenvalue"):
     """The time step of ``time_step: auto`` [s]: ``safety`` x the smallest of the packing's
-    limit (``spectrum``: a :func:`packing_spectrum` result, or None) and the limits of the
+    limit (``spectra``: the ``(full, normal)`` :func:`packing_spectrum` results of
+    :func:`packing_time_step`, or None) and the limits of the
     single-contact ``modes`` (:func:`single_contact_modes`), rounded down to the grid
     2^(k/16) s. ``integrator`` "verlet" or "gear5"; safety in (0, 1]."""
     limits = [mode_time_step(w, z, integrator, alpha0) for w, z in modes]
-    if spectrum is not None:
-        limits.append(packing_time_step(spectrum, integrator, alpha0, estimate))
+    if spectra is not None:
+        limits.append(packing_time_step(*spectra, integrator, alpha0, estimate))
     dt = safety * min(limits)
     return 2.0 ** (math.floor(TIME_STEP_GRID * math.log2(dt)) / TIME_STEP_GRID)

@@ -62,8 +62,9 @@ def packing_triplets(
     count); wall_position [4] m and wall_active [4] as in ``Walls``; bond_i, bond_j [b]:
     the membrane bonds. Stiffnesses N/m, damping coefficients gamma 1/s (force
     -gamma m_ij v), friction coefficients (a contact kind with mu = 0 has no tangential
-    spring). Returns ``(rows, cols, stiffness, damping, contacts)``: the triplets (duplicates
-    to be summed) and the number of contacts and bonds that contributed.
+    spring). Returns ``(rows, cols, stiffness, damping, tangential, contacts)``: the triplets
+    (duplicates to be summed), which of them belong to tangential springs and dashpots, and
+    the number of contacts and bonds that contributed.
     """
     n = position.shape[0]
     pairs = 0
@@ -90,6 +91,7 @@ def packing_triplets(
     cols = np.empty(size, dtype=np.int64)
     stiff = np.empty(size)
     damp = np.empty(size)
+    tangential = np.zeros(size, dtype=np.bool_)
     dofs = np.empty(6, dtype=np.int64)
     grad = np.empty(6)
     k = 0
@@ -138,7 +140,9 @@ def packing_triplets(
             grad[3] = ny
             grad[4] = -nx
             grad[5] = -radius[j]
+            first = k
             k = _add_outer(rows, cols, stiff, damp, k, dofs, grad, 6, kt, gt)
+            tangential[first:k] = True
         for w in range(4):
             if wall_active[w] == 0:
                 continue
@@ -157,6 +161,7 @@ def packing_triplets(
                 normal_damping * mass[i],
             )  # fmt: skip
             on = friction_particle_wall > 0.0
+            first = k
             dofs[2] = 3 * i + 2
             grad[0] = -ny
             grad[1] = nx
@@ -166,6 +171,7 @@ def packing_triplets(
                 tangential_stiffness if on else 0.0,
                 tangential_damping * mass[i] if on else 0.0,
             )  # fmt: skip
+            tangential[first:k] = True
     for b in range(bond_i.shape[0]):
         i = bond_i[b]
         j = bond_j[b]
@@ -184,7 +190,7 @@ def packing_triplets(
         k = _add_outer(
             rows, cols, stiff, damp, k, dofs, grad, 4, bond_stiffness, bond_damping * reduced
         )
-    return rows, cols, stiff, damp, pairs + walls + bond_i.shape[0]
+    return rows, cols, stiff, damp, tangential, pairs + walls + bond_i.shape[0]
 
 
 @njit(cache=True, error_model="numpy")

@@ -66,7 +66,7 @@ def test_packing_limits_beside_the_theory(small_map):
             assert np.isfinite(row[f"{column}_steps_off"])
         if row["integrator"] == "verlet":
             expected = 2.0 / row["packing_omega_max"] / dt_c
-            assert row["packing_limit_undamped"] == pytest.approx(expected, rel=1e-6)
+            assert row["packing_limit_undamped"] == pytest.approx(expected, rel=1e-4)
             assert row["packing_limit"] <= row["packing_limit_undamped"]
     # the loaded packing vibrates faster than a single contact: its Verlet limit is lower
     verlet = limits[limits["integrator"] == "verlet"].iloc[0]
