@@ -187,3 +187,35 @@ def test_integrator_limits():
     )
     with pytest.raises(ValueError, match="integrator"):
         step_matrix("euler", h, 0.0)
+
+
+def test_normal_springs_alone_and_the_limit_rule():
+    """``tangential=False`` leaves the normal modes; the tangential mode's damping has no
+    normal part; the packing limit takes the full mode at its better damping and the normal
+    modes at theirs."""
+    from solver.spectrum import packing_time_step
+
+    r = 1e-3
+    m = disks([r])[1][0]
+    walls = [-1.0, 1.0, 0.0, 1.0]
+    active = np.array([0, 0, 1, 0], np.int64)
+    full = spectrum([0.0], [r - 1e-5], [r], walls, active, material(friction=0.5))
+    normal = spectrum([0.0], [r - 1e-5], [r], walls, active, material(friction=0.5),
+                      tangential=False)  # fmt: skip
+    assert normal["omega_max"] == pytest.approx(math.sqrt(KN / m), rel=1e-12)
+    assert full["zeta_normal"] == pytest.approx(0.0, abs=1e-12)
+    w_t, w_n = full["omega_max"], normal["omega_max"]
+    expected = min(
+        max(stable_omega_dt("verlet", full["zeta"]), stable_omega_dt("verlet", 0.0)) / w_t,
+        stable_omega_dt("verlet", normal["zeta"]) / w_n,
+    )
+    assert packing_time_step(full, normal, "verlet") == pytest.approx(expected, rel=1e-3)
+    # heavy tangential damping does not lower the limit; heavy normal damping does
+    heavy_t = dict(full, zeta=5.0)
+    assert packing_time_step(heavy_t, normal, "verlet") == pytest.approx(
+        packing_time_step(full, normal, "verlet"), rel=1e-3
+    )
+    heavy_n = dict(normal, zeta=5.0)
+    assert packing_time_step(full, heavy_n, "verlet") < 0.5 * packing_time_step(
+        full, normal, "verlet"
+    )
