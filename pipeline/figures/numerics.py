@@ -146,7 +146,7 @@ def work_precision(table: pd.DataFrame, recommendation: dict | None = None):
 def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
     """One panel per integrator: cases (rows) x dt/dt_c (columns), coloured by outcome
     (stable, stopped by a guard: O overlap, E energy, N non-finite; refused; blown up without
-    a guard). Black bars: the single-contact theory limit (strict); grey: practical; red: the
+    a guard). Black bars: the single-contact theory limit (strict); grey: practical; blue: the
     loaded packing's limit (``packing_limit``, where the limits have it)."""
     integrators = list(dict.fromkeys(cells["integrator"]))
     cases = list(dict.fromkeys(cells["case"]))
@@ -191,7 +191,7 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
                 for col, colour in (
                     ("theory_limit", "k"),
                     ("theory_practical_limit", "0.45"),
-                    ("packing_limit", "tab:red"),
+                    ("packing_limit", "tab:blue"),
                 ):
                     v = row.get(col, np.nan)
                     if np.isfinite(v) and v > 0:
@@ -213,7 +213,7 @@ def stability_map(cells: pd.DataFrame, limits: pd.DataFrame | None = None):
     fig.legend(handles=handles, loc="outside lower center", ncol=len(cats), fontsize=8)
     fig.suptitle(
         "Stability map (letters: guard that stopped the run; bars: single-contact "
-        "theory, black strict, grey practical; red: the packing's highest mode)",
+        "theory, black strict, grey practical; blue: the packing's highest mode)",
         fontsize=9,
     )
     return fig
