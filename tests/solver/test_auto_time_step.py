@@ -91,3 +91,32 @@ def test_bad_auto_settings_name_the_field(dem, change, field):
     scene.update(change)
     with pytest.raises(SceneError, match=f"'{field}'"):
         load_scene(scene)
+
+
+@pytest.mark.parametrize("integrator", ["verlet", "gear5"])
+def test_a_restored_checkpoint_goes_on_with_its_time_step(dem, integrator):
+    """A run restored from a checkpoint taken mid-run (with dt re-estimated before it) ends
+    bitwise where the uninterrupted run ends, with the same time step."""
+    import copy
+
+    from solver.run import Simulation
+
+    scene = auto_scene(dem, integrator)
+    first = Simulation(scene)
+    first.start()
+    for _ in range(7):
+        first.record_interval()
+    arrays, attrs = first.checkpoint_state()
+    arrays = {k: np.array(v, copy=True) for k, v in arrays.items()}
+    attrs = copy.deepcopy(attrs)
+    for _ in range(9):
+        first.record_interval()
+    second = Simulation(scene)
+    second.restore(arrays, attrs)
+    second.last_record = second.measure()
+    for _ in range(9):
+        second.record_interval()
+    assert second.dt == first.dt
+    assert second.step == first.step
+    np.testing.assert_array_equal(second.particles.position, first.particles.position)
+    np.testing.assert_array_equal(second.particles.velocity, first.particles.velocity)
