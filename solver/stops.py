@@ -22,6 +22,9 @@ SIDES = ("left", "right", "bottom", "top")
 # a stage without a time limit may run this many times the time its walls need to reach the
 # stop at their speed before it is called unreachable
 BOUND_FACTOR = 2.0
+# time_step: auto picks its step at run time; its stages are bounded as if it took dt_c/100
+# (auto steps are safety x the packing limit, in practice 0.02-0.3 dt_c; docs/numerics.md)
+AUTO_BOUND_STEP_FRACTION = 0.01
 # a force-controlled wall is assumed to move at this fraction of its servo_max_speed: the servo
 # only reaches that speed far from its target
 FORCE_SPEED_FRACTION = 0.1
@@ -131,10 +134,19 @@ def default_stage_time(scene, k):
     return max(needed) if needed else None
 
 
-def fill_step_bounds(scene):
+def fill_step_bounds(scene, time_step=None):
     """Set ``stop.max_steps`` on every stage without ``time`` or ``max_time`` (and without a
-    max_steps of its own): BOUND_FACTOR times the steps of ``default_stage_time``."""
-    dt = float(scene["time_step"])
+    max_steps of its own): BOUND_FACTOR times the steps of ``default_stage_time``.
+
+    ``time_step`` (s): the step to count with; by default the scene's. A ``time_step: auto``
+    scene has none before its particles are known: it is skipped here and bounded by
+    ``prepare_scene`` with AUTO_BOUND_STEP_FRACTION x dt_c.
+    """
+    if time_step is None:
+        if scene["time_step"] == "auto":
+            return scene
+        time_step = scene["time_step"]
+    dt = float(time_step)
     for k, stage in enumerate(scene["stages"]):
         stop = stage["stop"]
         if "time" in stop or "max_time" in stop or "max_steps" in stop:

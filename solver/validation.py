@@ -36,7 +36,10 @@ class PreparedScene(NamedTuple):
 
 
 def check_time_step(scene, dt_c, dt_c_reason):
-    """Refuse a time step above dt_c/10 unless allow_large_time_step (then warn)."""
+    """Refuse a time step above dt_c/10 unless allow_large_time_step (then warn). A
+    ``time_step: auto`` run chooses its own step below the packing's limit: nothing to check."""
+    if scene["time_step"] == "auto":
+        return
     dt = float(scene["time_step"])
     if dt > dt_c / 10.0:
         msg = (
@@ -132,6 +135,8 @@ def prepare_scene(scene, particles=None):
     kind = data["kind"]
     dt_c, dt_c_reason = critical_time_step(scene, data["radius"], kind)
     check_time_step(scene, dt_c, dt_c_reason)
+    if scene["time_step"] == "auto":
+        stops.fill_step_bounds(scene, stops.AUTO_BOUND_STEP_FRACTION * dt_c)
     membrane = None
     if any(stage["membranes"] for stage in scene["stages"]) or np.any(kind == 1):
         membrane = membrane_properties(scene, data["radius"][kind == 0])

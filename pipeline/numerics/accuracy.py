@@ -22,6 +22,7 @@ from pipeline.numerics.metrics import (
     pairwise_spread,
     relative_error,
 )
+from pipeline.numerics.packing import AUTO_LABEL, run_auto_entry
 from pipeline.numerics.study import (
     finite_or_none,
     plain,
@@ -91,6 +92,8 @@ def run_sweep(config: dict, specimen_store: str, integrator: str, out_dir: str) 
             }
         )
         print(f"{integrator} {step['label']}: {res}", flush=True)
+    # time_step: auto, one more entry (pipeline/numerics/packing.py)
+    rows.append(run_auto_entry(config, specimen_store, integrator, out_dir, dt_c, seed))
     return pd.DataFrame(rows)
 
 
@@ -319,6 +322,8 @@ def recommend(table: pd.DataFrame, config: dict, bands: dict) -> dict:
     margin = float(acc["stability_margin"])
     paper = acc["paper"]
     theory = study_theory_limits(config)
+    # time_step: auto is reported beside the fixed steps, not recommended among them
+    table = table[table["time_step_label"] != AUTO_LABEL]
     per = []
     for (integ, label), g in table.groupby(["integrator", "time_step_label"]):
         micro = g[g["scale"] == "micro"]

@@ -14,6 +14,7 @@ import yaml
 from pipeline.figures.common import save
 from pipeline.figures.numerics import stability_map, work_precision
 from pipeline.numerics.accuracy import macro_table, recommend, work_precision_table
+from pipeline.numerics.packing import add_packing_limits
 from pipeline.numerics.stability import assert_no_silent_garbage, check_map, stability_limits
 from pipeline.numerics.study import plain, write_json
 
@@ -91,6 +92,8 @@ def write_stability(cell_tables: list[str], outputs: dict, dpi: int = 150) -> di
     check (written to ``outputs['check']``, then raised as SilentGarbageError if it fails)."""
     cells = pd.concat([pd.read_csv(p) for p in cell_tables], ignore_index=True)
     limits = stability_limits(cells)
+    # the loaded packing's own limit beside the single-contact theory (pipeline/numerics/packing.py)
+    limits = add_packing_limits(limits, cells)
     Path(outputs["map"]).parent.mkdir(parents=True, exist_ok=True)
     cells.to_csv(outputs["map"], index=False)
     limits.to_csv(outputs["limits"], index=False)
