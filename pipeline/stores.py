@@ -61,11 +61,12 @@ def open_store(path: str):
 
 
 def read_series(path: str) -> pd.DataFrame:
-    """The ``series`` group as a frame, one row per record, one column per series."""
-    series = open_store(path)["series"]
-    cols = {name: np.asarray(arr[:], dtype=float) for name, arr in series.arrays()}
-    n = min((len(v) for v in cols.values()), default=0)
-    return pd.DataFrame({k: v[:n] for k, v in sorted(cols.items())})
+    """The ``series`` group as a frame, one row per record, one column per series (read as
+    an xarray Dataset by :func:`solver.read.open_series`)."""
+    from solver.read import open_series
+
+    ds = open_series(path)
+    return pd.DataFrame({k: np.asarray(ds[k].values, dtype=float) for k in sorted(ds.variables)})
 
 
 def read_group(path: str, group: str) -> dict:

@@ -1,4 +1,5 @@
-"""Command line: ``python -m solver run SCENE.yaml OUT.zarr``."""
+"""Command line: ``python -m solver run SCENE.yaml OUT.zarr`` (also ``validate``, ``info``,
+``export``)."""
 
 import argparse
 import json
@@ -18,7 +19,17 @@ def main(argv=None):
     )
     run.add_argument("--progress", choices=["auto", "bar", "log", "none"], default=None)
     sub.add_parser("validate", help="validate a scene file").add_argument("scene")
+    info = sub.add_parser("info", help="a one-screen summary of a run store")
+    info.add_argument("store", help="run store (directory)")
+    export = sub.add_parser("export", help="a run store as files for other tools (ParaView)")
+    export.add_argument("store", help="run store (directory)")
+    export.add_argument("out_dir", help="output directory")
+    export.add_argument("--format", choices=["vtk"], default="vtk")
     args = parser.parse_args(argv)
+    if args.command in ("info", "export"):
+        from .outputs_cli import main as outputs_main
+
+        return outputs_main(args)
 
     from .run import UnstableRunError, run_scene
     from .scene import SceneError, load_scene

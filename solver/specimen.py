@@ -656,6 +656,8 @@ def write_specimen_store(path, specimen: Specimen) -> Path:
     name and renamed when complete, so a reader never sees half a store. Returns the path."""
     import zarr
 
+    from .metadata import state_metadata
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
@@ -664,7 +666,14 @@ def write_specimen_store(path, specimen: Specimen) -> Path:
     root = zarr.open_group(str(tmp), mode="w", zarr_format=3)
     for name in _ARRAYS:
         data = np.ascontiguousarray(getattr(specimen, name), dtype=np.float64)
-        root.create_array(name, data=data, chunks=(max(data.size, 1),))
+        dims, attrs = state_metadata(name)
+        root.create_array(
+            name,
+            data=data,
+            chunks=(max(data.size, 1),),
+            dimension_names=dims,
+            attributes=attrs,
+        )
     grading = specimen.grading
     root.attrs.update(
         {

@@ -11,16 +11,20 @@ import shutil
 import numpy as np
 import zarr
 
+from .metadata import series_metadata, state_metadata
+
 SERIES_CHUNK = 4096
 
 
 def _write_array(group, name, values):
     values = np.ascontiguousarray(values)
+    dims, attrs = state_metadata(name, values.ndim)
+    meta = {"dimension_names": dims, "attributes": attrs, "overwrite": True}
     if values.size == 0:
-        arr = group.create_array(name, shape=values.shape, dtype=values.dtype, overwrite=True)
+        arr = group.create_array(name, shape=values.shape, dtype=values.dtype, **meta)
     else:
         arr = group.create_array(
-            name, shape=values.shape, dtype=values.dtype, chunks=values.shape, overwrite=True
+            name, shape=values.shape, dtype=values.dtype, chunks=values.shape, **meta
         )
         arr[...] = values
     return arr
@@ -79,12 +83,15 @@ class RunStore:
             if key in series:
                 arr = series[key]
             else:
+                dims, attrs = series_metadata(key)
                 arr = series.create_array(
                     key,
                     shape=(self._length,),
                     dtype=np.float64,
                     chunks=(SERIES_CHUNK,),
                     fill_value=np.nan,
+                    dimension_names=dims,
+                    attributes=attrs,
                 )
             arr.resize((self._length + count,))
             arr[self._length :] = values
