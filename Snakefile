@@ -16,14 +16,17 @@ include: "pipeline/rules/biaxial.smk"
 include: "pipeline/rules/analysis.smk"
 include: "pipeline/rules/numerics_helpers.smk"
 include: "pipeline/rules/numerics.smk"
+include: "pipeline/rules/outputs_helpers.smk"
+include: "pipeline/rules/outputs.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
-        rules.accuracy.output,
-        rules.stability.output,
+        rules.accuracy.input,
+        rules.stability.input,
+        rules.animations.input,
 
 
 rule study:

@@ -236,6 +236,27 @@ properties:
       network_displacement: {type: number, exclusiveMinimum: 0, maximum: 1.0}   # m
       dpi: {type: integer, minimum: 20, maximum: 1200}
 
+  animations:
+    description: rule animations; the runs listed record a snapshot every snapshot_interval
+    type: object
+    additionalProperties: false
+    required: [fps, width_px, dpi, runs]
+    properties:
+      fps: {type: integer, minimum: 1, maximum: 120}
+      width_px: {type: integer, minimum: 64, maximum: 4096}
+      dpi: {type: integer, minimum: 20, maximum: 1200}
+      runs:
+        type: array
+        items:
+          type: object
+          additionalProperties: false
+          required: [run, snapshot_interval]
+          properties:
+            run:
+              type: string
+              pattern: "^(compaction|biaxial)/(walls|membrane|combined)/[vp][0-9.e+-]+/seed[0-9]+$"
+            snapshot_interval: {type: number, exclusiveMinimum: 0, maximum: 100.0}   # s
+
   resources:
     type: object
     additionalProperties: false

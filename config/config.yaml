@@ -104,6 +104,17 @@ figures:
   network_displacement: 1.0e-3   # m, must be one of record.snapshot_displacements
   dpi: 150
 
+animations:                   # rule animations: a video of each run below (mp4; gif without an encoder)
+  fps: 20                     # frames per second
+  width_px: 640               # frame width in pixels
+  dpi: 100
+  runs:                       # only these runs record the extra snapshots (one per snapshot_interval, s)
+    - {run: compaction/walls/v0.5/seed0, snapshot_interval: 1.0e-4}     # 6 ms: 60 frames
+    - {run: compaction/walls/v0.01/seed0, snapshot_interval: 3.0e-3}    # 0.3 s: 100 frames
+    - {run: compaction/membrane/p5000/seed0, snapshot_interval: 5.0e-3}
+    - {run: compaction/combined/v0.01/seed0, snapshot_interval: 7.0e-3}
+    - {run: biaxial/walls/v0.01/seed0, snapshot_interval: 3.0e-3}
+
 resources:                    # per rule: threads, memory (MB), run time (minutes)
   specimen: {threads: 1, mem_mb: 2000, runtime: 30}
   compact: {threads: 1, mem_mb: 4000, runtime: 1440}   # the solver is serial: two jobs at once

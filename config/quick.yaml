@@ -83,6 +83,16 @@ figures:
   network_displacement: 3.3e-4
   dpi: 100
 
+animations:
+  fps: 10
+  width_px: 320
+  dpi: 80
+  runs:
+    - {run: compaction/walls/v0.2/seed0, snapshot_interval: 2.5e-4}
+    - {run: compaction/membrane/p5000/seed0, snapshot_interval: 1.0e-2}
+    - {run: compaction/combined/v0.05/seed0, snapshot_interval: 1.0e-2}
+    - {run: biaxial/walls/v0.05/seed0, snapshot_interval: 5.0e-3}
+
 resources:
   specimen: {threads: 1, mem_mb: 1000, runtime: 10}
   compact: {threads: 1, mem_mb: 2000, runtime: 30}

@@ -1738,14 +1738,11 @@ def _study_time_scales(config: dict) -> dict:
 def write_accuracy(
     config: dict, inputs: dict, outputs: dict, dpi: int = 150, servo_times: dict | None = None
 ) -> dict:
-    """Rule ``accuracy``: the tidy work-precision table, the runs table, the recommendation
-    (YAML) and the figure, from the micro table and the run tables of the sweep, reference
+    """Rule ``accuracy``: the tidy work-precision table, the runs table and the
+    recommendation (YAML), from the micro table and the run tables of the sweep, reference
     and spread jobs; ``servo_times`` (name: s) go into the notes. Returns the
-    recommendation."""
+    recommendation. The figure is drawn from these files by rule ``accuracy_figure``."""
     import yaml
-
-    from pipeline.figures.common import save
-    from pipeline.figures.numerics import work_precision
 
     micro = pd.read_csv(inputs["micro"])
     frames = [pd.read_csv(inputs["reference"])]
@@ -1786,8 +1783,6 @@ def write_accuracy(
     rec["notes"] = notes
     with open(outputs["recommendation"], "w") as fh:
         yaml.safe_dump(_plain(rec), fh, sort_keys=False)
-    fig = work_precision(table, rec)
-    save(fig, outputs["figure"], dpi=dpi)
     print(yaml.safe_dump(_plain(rec), sort_keys=False), flush=True)
     return rec
 
@@ -1808,18 +1803,14 @@ def _plain(v):
 
 
 def write_stability(cell_tables: list[str], outputs: dict, dpi: int = 150) -> dict:
-    """Rule ``stability``: the map and limits tables, the figure, and the no-silent-garbage
-    check (written to ``outputs['check']``, then raised as SilentGarbageError if it fails)."""
-    from pipeline.figures.common import save
-    from pipeline.figures.numerics import stability_map
-
+    """Rule ``stability``: the map and limits tables and the no-silent-garbage check
+    (written to ``outputs['check']``, then raised as SilentGarbageError if it fails); rule
+    ``stability_figure`` draws the figure from the tables."""
     cells = pd.concat([pd.read_csv(p) for p in cell_tables], ignore_index=True)
     limits = stability_limits(cells)
     Path(outputs["map"]).parent.mkdir(parents=True, exist_ok=True)
     cells.to_csv(outputs["map"], index=False)
     limits.to_csv(outputs["limits"], index=False)
-    fig = stability_map(cells, limits)
-    save(fig, outputs["figure"], dpi=dpi)
     summary = check_map(cells)
     write_json(summary, outputs["check"])
     print(limits.to_string(), flush=True)

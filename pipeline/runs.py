@@ -38,10 +38,13 @@ def run(scene: dict, scene_path: str, store_path: str) -> dict:
 def run_biaxial(
     config: dict, scenario: str, compacted_store: str, scene_path: str, store_path: str
 ) -> dict:
-    """Build the biaxial scene from the compacted store (box, d50) and run it."""
+    """Build the biaxial scene from the compacted store (box, d50) and run it; with
+    ``config["snapshot_interval"]`` (s, an animated run) the scene records snapshots at it."""
+    from pipeline.animation import with_snapshot_interval
     from pipeline.scenarios import biaxial_scene
 
     scene = biaxial_scene(config, scenario, compacted_store)
+    scene = with_snapshot_interval(scene, config.get("snapshot_interval"))
     return run(scene, scene_path, store_path)
 
 

@@ -629,6 +629,11 @@ class Simulation:
         for ts in self.scene["record"]["snapshot_times"]:
             if ("time", ts) not in self.snapshots_done and t >= ts - 0.5 * self.dt:
                 due.append(("time", ts))
+        every = self.scene["record"].get("snapshot_interval") or 0.0
+        if every > 0:  # at records only: the series and the stepping stay as without it
+            mark = int(math.floor((t + 0.5 * self.dt) / every))
+            if ("interval", mark) not in self.snapshots_done:
+                due.append(("interval", mark))
         stop = self.scene["stages"][self.stage_index]["stop"]
         side = stop.get("wall", "bottom")
         k = SIDES.index(side)

@@ -6,7 +6,7 @@ rule aggregate:
         compaction=compaction_stores(),
         biaxial=biaxial_stores(),
     output:
-        **targets.table_paths_by_key(config),
+        **table_outputs(),
     log:
         f"{R}/logs/aggregate.log",
     benchmark:
@@ -21,7 +21,7 @@ rule aggregate:
         "../scripts/aggregate.py"
 
 
-rule figures:
+rule study_figures:
     input:
         unpack(figure_inputs),
     output:

@@ -1,6 +1,6 @@
 # Helpers shared by the rules: paths, target lists, params and resources from the config.
 # The logic lives in pipeline/targets.py and pipeline/scenarios.py; these are thin adapters.
-from pipeline import scenarios, targets
+from pipeline import animation, scenarios, targets
 
 R = targets.results_dir(config)
 SEEDS = [int(s) for s in config["seeds"]]
@@ -105,9 +105,14 @@ def compaction_input(wildcards):
 def compaction_scene_params(wildcards, input):
     """The full scene dict of one compaction run (a params change reruns the job)."""
     case = targets.find_case(config, wildcards.scenario, wildcards.case)
-    return scenarios.compaction_scene(
+    scene = scenarios.compaction_scene(
         config, case.scenario, case.speed, int(wildcards.seed), str(input.specimen)
     )
+    # an animated run records snapshots for its frames; the other runs' scenes stay as they are
+    every = animation.snapshot_interval(
+        config, "compaction", wildcards.scenario, wildcards.case, wildcards.seed
+    )
+    return animation.with_snapshot_interval(scene, every)
 
 
 def biaxial_input(wildcards):
@@ -118,7 +123,13 @@ def biaxial_input(wildcards):
 def biaxial_config_params(wildcards):
     """The config blocks a biaxial scene is built from (the box comes from the store)."""
     keys = ("material", "membrane", "servo", "numerics", "record", "biaxial")
-    return {k: config[k] for k in keys}
+    params = {k: config[k] for k in keys}
+    every = animation.snapshot_interval(
+        config, "biaxial", wildcards.scenario, wildcards.case, wildcards.seed
+    )
+    if every:  # only an animated run's params change
+        params["snapshot_interval"] = every
+    return params
 
 
 def aggregate_params(wildcards):
@@ -173,6 +184,14 @@ def figure_inputs(wildcards):
     for name in ("fig03_size_distribution.png", "fig04_initial_arrangement.png"):
         files[targets.figure_key(name)] = targets.figure_path(config, name)
     return files
+
+
+def table_outputs():
+    """The aggregate tables, wrapped for the report with their captions (report/tables/)."""
+    return {
+        key: report(path, caption=f"../report/tables/{key}.rst", category="Tables")
+        for key, path in targets.table_paths_by_key(config).items()
+    }
 
 
 def figure_outputs():

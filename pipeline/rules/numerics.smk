@@ -98,18 +98,21 @@ rule accuracy_spread:
         "../scripts/accuracy_runs.py"
 
 
-rule accuracy:
+rule accuracy_tables:
     input:
         unpack(accuracy_inputs),
     output:
-        table=f"{R}/tables/accuracy_work_precision.csv",
-        runs=f"{R}/tables/accuracy_runs.csv",
-        recommendation=f"{R}/tables/accuracy_recommendation.yaml",
-        figure=report(
-            f"{R}/figures/accuracy_work_precision.png",
-            caption="../report/accuracy_work_precision.rst",
+        table=report(
+            f"{R}/tables/accuracy_work_precision.csv",
+            caption="../report/tables/accuracy_work_precision.rst",
             category="Numerics",
         ),
+        runs=report(
+            f"{R}/tables/accuracy_runs.csv",
+            caption="../report/tables/accuracy_runs.rst",
+            category="Numerics",
+        ),
+        recommendation=f"{R}/tables/accuracy_recommendation.yaml",
     log:
         f"{R}/logs/numerics/accuracy.log",
     benchmark:
@@ -144,18 +147,21 @@ rule stability_case:
         "../scripts/stability_case.py"
 
 
-rule stability:
+rule stability_tables:
     input:
         cells=stability_inputs,
     output:
-        map=f"{R}/tables/stability_map.csv",
-        limits=f"{R}/tables/stability_limits.csv",
-        check=f"{R}/tables/stability_check.json",
-        figure=report(
-            f"{R}/figures/stability_map.png",
-            caption="../report/stability_map.rst",
+        map=report(
+            f"{R}/tables/stability_map.csv",
+            caption="../report/tables/stability_map.rst",
             category="Numerics",
         ),
+        limits=report(
+            f"{R}/tables/stability_limits.csv",
+            caption="../report/tables/stability_limits.rst",
+            category="Numerics",
+        ),
+        check=f"{R}/tables/stability_check.json",
     log:
         f"{R}/logs/numerics/stability.log",
     benchmark:
@@ -169,3 +175,64 @@ rule stability:
     script:
         "../scripts/stability.py"
 
+
+# The figures, from the cached tables alone (`snakemake figures` redraws them, no solver job).
+rule accuracy_figure:
+    input:
+        table=f"{R}/tables/accuracy_work_precision.csv",
+        recommendation=f"{R}/tables/accuracy_recommendation.yaml",
+    output:
+        figure=report(
+            f"{R}/figures/accuracy_work_precision.png",
+            caption="../report/accuracy_work_precision.rst",
+            category="Numerics",
+        ),
+    log:
+        f"{R}/logs/figures/accuracy_figure.log",
+    benchmark:
+        f"{R}/benchmarks/figures/accuracy_figure.tsv"
+    params:
+        dpi=figure_dpi,
+    threads: 1
+    resources:
+        mem_mb=_numerics_resource("accuracy", "mem_mb", 2000),
+        runtime=_numerics_resource("accuracy", "runtime", 30),
+    script:
+        "../scripts/numerics_figure.py"
+
+
+rule stability_figure:
+    input:
+        map=f"{R}/tables/stability_map.csv",
+        limits=f"{R}/tables/stability_limits.csv",
+    output:
+        figure=report(
+            f"{R}/figures/stability_map.png",
+            caption="../report/stability_map.rst",
+            category="Numerics",
+        ),
+    log:
+        f"{R}/logs/figures/stability_figure.log",
+    benchmark:
+        f"{R}/benchmarks/figures/stability_figure.tsv"
+    params:
+        dpi=figure_dpi,
+    threads: 1
+    resources:
+        mem_mb=_numerics_resource("stability", "mem_mb", 2000),
+        runtime=_numerics_resource("stability", "runtime", 30),
+    script:
+        "../scripts/numerics_figure.py"
+
+
+# Targets: `snakemake accuracy` / `stability` (tables and figure).
+rule accuracy:
+    input:
+        rules.accuracy_tables.output,
+        rules.accuracy_figure.output,
+
+
+rule stability:
+    input:
+        rules.stability_tables.output,
+        rules.stability_figure.output,

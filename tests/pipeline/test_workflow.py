@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from workflow_helpers import HERE, ROOT, load_config, snakemake
 
-from pipeline import numerics, targets
+from pipeline import animation, numerics, targets
 
 
 def _jobs(output: str) -> dict[str, int]:
@@ -45,9 +45,11 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "accuracy_sweep": len(study["integrators"]),
         "accuracy_reference": 1,
         "accuracy_spread": n_accuracy_seeds,
-        "accuracy": 1,
+        "accuracy_tables": 1,
+        "accuracy_figure": 1,
         "stability_case": len(numerics.stability_cases(config)),
-        "stability": 1,
+        "stability_tables": 1,
+        "stability_figure": 1,
     }
     expected = {
         "specimen": n_seeds,
@@ -55,7 +57,8 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "biaxial_run": len(targets.biaxial_cases(config)) * n_seeds,
         "specimen_figures": 1,
         "aggregate": 1,
-        "figures": 1,
+        "study_figures": 1,
+        "animation": len(config["animations"]["runs"]),
         "all": 1,
         **numerics_jobs,
     }
@@ -71,6 +74,8 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         assert path in out
     for name in targets.FIGURES:
         assert targets.figure_path(config, name) in out
+    for run in animation.animated_runs(config):
+        assert animation.animation_path(config, run) in out
 
 
 @pytest.mark.parametrize(
@@ -81,7 +86,21 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         ("combined", {"specimen": 3, "compact": 3}),
         ("biaxial", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
         ("aggregate", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
-        ("figures", {"specimen": 3, "compact": 18, "biaxial_run": 18, "aggregate": 1}),
+        (
+            "figures",
+            {
+                "specimen": 3,
+                "compact": 18,
+                "biaxial_run": 18,
+                "aggregate": 1,
+                "study_figures": 1,
+                "specimen_figures": 1,
+                "accuracy_figure": 1,
+                "stability_figure": 1,
+            },
+        ),
+        # the default selection: scenario 1 at 0.5 and 0.01 m/s, 2, 3 and one biaxial test
+        ("animations", {"specimen": 1, "compact": 4, "biaxial_run": 1, "animation": 5}),
     ],
 )
 def test_named_targets(tmp_path, target, expected):
@@ -133,11 +152,15 @@ def _expected_files(config):
     return files
 
 
-def _check_rerun_of_figures(tmp_path, results, env_extra, configfile):
-    """Delete the figures; a dry run of `figures` must plan the figure rules only."""
+FIGURE_RULES = {"study_figures", "specimen_figures", "accuracy_figure", "stability_figure"}
+
+
+def _check_rerun_of_figures(tmp_path, results, env_extra, configfile, target="figures"):
+    """Delete the figures; a dry run of ``target`` must plan the figure rules only (no solver
+    job, no table)."""
     shutil.rmtree(results / "figures")
     res = snakemake(
-        "figures",
+        target,
         "-n",
         "--nolock",
         "--configfile",
@@ -148,7 +171,8 @@ def _check_rerun_of_figures(tmp_path, results, env_extra, configfile):
     )
     assert res.returncode == 0, res.stdout + res.stderr
     jobs = _jobs(res.stdout + res.stderr)
-    assert set(jobs) == {"figures", "specimen_figures", "total"}, jobs
+    expected = FIGURE_RULES if target == "figures" else {"study_figures", "specimen_figures"}
+    assert set(jobs) - {target, "total"} == expected, jobs
 
 
 def test_workflow_with_a_stand_in_solver(tmp_path):
@@ -192,7 +216,8 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert report.stat().st_size > 10_000
-    _check_rerun_of_figures(tmp_path, results, env, quick)
+    # the numerics studies need the real solver: their figures are checked end to end
+    _check_rerun_of_figures(tmp_path, results, env, quick, target="study_figures")
 
 
 @pytest.mark.slow
