@@ -221,7 +221,11 @@ def write_video(frames, path: str, fps: int = 20) -> str:
 
     height, width = frames[0].shape[:2]
     writer = imageio_ffmpeg.write_frames(
-        str(path), (width, height), fps=fps, codec="libx264", pix_fmt_out="yuv420p",
+        str(path),
+        (width, height),
+        fps=fps,
+        codec="libx264",
+        pix_fmt_out="yuv420p",
         macro_block_size=1,
     )
     writer.send(None)

@@ -172,7 +172,30 @@ def _check_rerun_of_figures(tmp_path, results, env_extra, configfile, target="fi
     assert res.returncode == 0, res.stdout + res.stderr
     jobs = _jobs(res.stdout + res.stderr)
     expected = FIGURE_RULES if target == "figures" else {"study_figures", "specimen_figures"}
-    assert set(jobs) - {target, "total"} == expected, jobs
+    assert set(jobs) - {"figures", "total"} == expected, jobs
+
+
+def _check_animations(config, results):
+    """Every selected run has its video; only the selected runs' scenes record snapshots at
+    an interval, the others are the scenes they would be without animations."""
+    import yaml
+
+    runs = animation.animated_runs(config)
+    assert runs
+    for run in runs:
+        video = Path(animation.animation_path(config, run))
+        assert video.stat().st_size > 1000, video
+        scene = yaml.safe_load((results / "scenes" / f"{run.name}.yaml").read_text())
+        assert scene["record"]["snapshot_interval"] == run.snapshot_interval
+    selected = {run.name for run in runs}
+    plain = [
+        p
+        for p in (results / "scenes").rglob("*.yaml")
+        if str(p.relative_to(results / "scenes").with_suffix("")) not in selected
+    ]
+    assert plain
+    for path in plain:
+        assert "snapshot_interval" not in yaml.safe_load(path.read_text())["record"], path
 
 
 def test_workflow_with_a_stand_in_solver(tmp_path):
@@ -188,6 +211,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     quick = ROOT / "config" / "quick.yaml"
     res = snakemake(
         "study",  # the paper's chain; the numerics studies need the real solver
+        "animations",
         "--cores",
         "2",
         "--nolock",
@@ -202,6 +226,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     config["results_dir"] = str(results)
     for path in _expected_files(config):
         assert Path(path).exists(), path
+    _check_animations(config, results)
     report = tmp_path / "report.html"
     res = snakemake(
         "study",
