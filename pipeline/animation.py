@@ -163,10 +163,10 @@ def render_frames(store: str, width_px: int = 640, dpi: int = 100, max_force_wid
     )
     frames = []
     for s in states:
-        fig = Figure(figsize=(width_in, width_in * aspect + 0.9), dpi=dpi)  # same size each
+        height_in = width_in * 0.8 * aspect + 0.4  # the same size for every frame
+        fig = Figure(figsize=(width_in, height_in), dpi=dpi)
         FigureCanvasAgg(fig)
-        height_in = width_in * aspect + 0.9
-        ax = fig.add_axes([0.02, 0.02, 0.80, 1.0 - 0.02 - 0.35 / height_in])
+        ax = fig.add_axes([0.02, 0.02, 0.78, 1.0 - 0.02 - 0.35 / height_in])
         x, y, r = (s[k].values * MM for k in ("x", "y", "radius"))  # drawn in mm
         disks = PatchCollection(
             [Circle((a, b), c) for a, b, c in zip(x, y, r, strict=True)],
@@ -198,8 +198,10 @@ def render_frames(store: str, width_px: int = 640, dpi: int = 100, max_force_wid
         ax.set_axis_off()
         t = float(s.attrs.get("time", 0.0))
         ax.set_title(f"t = {t * 1e3:.2f} ms   {s.attrs.get('stage', '')}", fontsize=9)
-        cax = fig.add_axes([0.86, 0.1, 0.04, 0.7])
-        fig.colorbar(ScalarMappable(norm, cmap), cax=cax, label="speed |v| (m/s)")
+        cax = fig.add_axes([0.83, 0.1, 0.04, 0.75])
+        bar = fig.colorbar(ScalarMappable(norm, cmap), cax=cax)
+        bar.set_label("speed |v| (m/s)", fontsize=8)
+        bar.ax.tick_params(labelsize=7)
         fig.canvas.draw()
         rgb = np.asarray(fig.canvas.buffer_rgba())[..., :3]
         frames.append(rgb[: rgb.shape[0] // 2 * 2, : rgb.shape[1] // 2 * 2].copy())

@@ -175,6 +175,24 @@ def _check_rerun_of_figures(tmp_path, results, env_extra, configfile, target="fi
     assert set(jobs) - {"figures", "total"} == expected, jobs
 
 
+NUMERICS_TABLES = ("accuracy_work_precision", "accuracy_runs", "stability_map", "stability_limits")
+
+
+def _check_report(report, config):
+    """The report (a zip: report.html and the files) holds every figure and table."""
+    import zipfile
+
+    with zipfile.ZipFile(report) as z:
+        names = z.namelist()
+    want = [name for name in targets.FIGURES] + [
+        Path(p).name for p in targets.table_paths(config).values()
+    ]
+    want += ["accuracy_work_precision.png", "stability_map.png"]
+    want += [f"{name}.csv" for name in NUMERICS_TABLES]
+    for name in want:
+        assert any(n.endswith("/" + name) for n in names), (name, names[:20])
+
+
 def _check_animations(config, results):
     """Every selected run has its video; only the selected runs' scenes record snapshots at
     an interval, the others are the scenes they would be without animations."""
@@ -264,6 +282,25 @@ def test_quick_study_end_to_end(tmp_path):
     assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
     config = load_config("quick.yaml")
     config["results_dir"] = str(results)
-    for path in _expected_files(config):
+    numerics_files = [
+        f"{results}/figures/accuracy_work_precision.png",
+        f"{results}/figures/stability_map.png",
+        *(f"{results}/tables/{name}.csv" for name in NUMERICS_TABLES),
+    ]
+    for path in _expected_files(config) + numerics_files:
         assert Path(path).exists(), path
+    _check_animations(config, results)
+    # the report of the quick results: every figure and table, each with its caption
+    report = tmp_path / "report.zip"
+    res = snakemake(
+        "--nolock",
+        "--configfile",
+        str(quick),
+        "--report",
+        str(report),
+        "--config",
+        f"results_dir={results}",
+    )
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    _check_report(report, config)
     _check_rerun_of_figures(tmp_path, results, None, quick)

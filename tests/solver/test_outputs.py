@@ -21,33 +21,33 @@ from solver.info import format_summary, store_summary
 from solver.read import open_series, open_state, snapshot_groups
 
 
-@pytest.fixture(scope="module")
-def store(tmp_path_factory):
+def press_scene(**record):
     """36 frictional disks pressed by four walls to 0.4 mm: a snapshot at 0.2 mm and one at
-    the stage end; records every 20 steps."""
-    import types
-
+    the stage end; records every 20 steps (``record`` adds fields)."""
     import conftest as kit
 
-    dem = types.SimpleNamespace(lattice=kit.lattice, scene=kit.scene)
-    particles, box = dem.lattice(6, 6, 2e-3, (0.40, 0.49), 5, speed=0.05, spin=20.0)
+    particles, box = kit.lattice(6, 6, 2e-3, (0.40, 0.49), 5, speed=0.05, spin=20.0)
     dt = kit.critical_time_step(0.8e-3) / 20
     move = {
         side: {"mode": "velocity", "velocity": 0.2, "max_displacement": 1e-3}
         for side in ("left", "right", "bottom", "top")
     }
     stages = [{"name": "press", "walls": move, "stop": {"displacement": 0.4e-3}}]
-    scene = dem.scene(
+    return kit.scene(
         particles,
         dt,
         box=box,
         stages=stages,
         friction={"particle_particle": 0.5, "particle_wall": 0.2},
-        record={"every_steps": 20, "snapshot_displacements": [0.2e-3]},
+        record={"every_steps": 20, "snapshot_displacements": [0.2e-3], **record},
         seed=1,
     )
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
     path = tmp_path_factory.mktemp("outputs") / "run.zarr"
-    run_scene(scene, path, resume=False)
+    run_scene(press_scene(), path, resume=False)
     return path
 
 
@@ -247,3 +247,26 @@ def test_export_writes_polydata_that_reads_back(store, tmp_path, capsys):
         assert np.all(points[left, 0] == walls[0])
         assert sorted(points[left, 1]) == [walls[2], walls[3]]
         assert re.fullmatch(r"run_\d{4}\.vtp", dataset.get("file"))
+
+
+def test_a_snapshot_interval_adds_snapshots_and_changes_nothing_else(store, tmp_path):
+    every = 2.5e-4  # s; records are 20 steps = 1.2e-4 s apart
+    path = tmp_path / "frames.zarr"
+    run_scene(press_scene(snapshot_interval=every), path, resume=False)
+    plain, framed = zarr.open_group(store, mode="r"), zarr.open_group(path, mode="r")
+    for name, arr in plain["series"].arrays():  # the same records, bitwise
+        np.testing.assert_array_equal(framed["series"][name][...], arr[...], strict=True)
+    for name, arr in plain["final"].arrays():
+        np.testing.assert_array_equal(framed["final"][name][...], arr[...], strict=True)
+    groups = [open_state(path, g).attrs for g in snapshot_groups(path)]
+    interval = [a for a in groups if a["label"].startswith("interval=")]
+    times = np.array([a["time"] for a in interval])
+    t_end = float(plain["series/time"][-1])
+    # one snapshot in each interval, at the first record after its start
+    marks = np.floor(times / every + 1e-9)
+    assert list(marks) == list(range(int(t_end / every) + 1))
+    record_dt = 20 * plain.attrs["time_step"]
+    assert np.all(times - marks * every < record_dt + 1e-12)
+    # the snapshots of the plain run are there too, with the same arrays
+    labels = [a["label"] for a in groups]
+    assert "displacement=0.0002" in labels and labels[-1] == "end of press"
