@@ -26,14 +26,16 @@ include: "pipeline/rules/compaction.smk"
 include: "pipeline/rules/biaxial.smk"
 include: "pipeline/rules/analysis.smk"
 include: "pipeline/rules/numerics.smk"
+include: "pipeline/rules/outputs.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
-        rules.accuracy.output,
-        rules.stability.output,
+        rules.accuracy.input,
+        rules.stability.input,
+        rules.animations.input,
 
 
 rule study:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import yaml
 
+from pipeline.animation import with_snapshot_interval
 from pipeline.scenarios import biaxial_scene
 from solver import run_scene
 from solver.specimen import generate_specimen, write_specimen_store
@@ -40,8 +41,10 @@ def run(scene: dict, scene_path: str, store_path: str) -> dict:
 def run_biaxial(
     config: dict, scenario: str, compacted_store: str, scene_path: str, store_path: str
 ) -> dict:
-    """Build the biaxial scene from the compacted store (box, d50) and run it."""
+    """Build the biaxial scene from the compacted store (box, d50) and run it; with
+    ``config["snapshot_interval"]`` (s, an animated run) the scene records snapshots at it."""
     scene = biaxial_scene(config, scenario, compacted_store)
+    scene = with_snapshot_interval(scene, config.get("snapshot_interval"))
     return run(scene, scene_path, store_path)
 
 

@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import zarr
 
+from .metadata import series_metadata, state_metadata
+
 SERIES_CHUNK = 4096
 
 # the order of the four walls in every wall list of a store (attrs ``walls``, ``walls_active``)
@@ -66,11 +68,13 @@ CORE_SERIES = (
 
 def _write_array(group, name, values):
     values = np.ascontiguousarray(values)
+    dims, attrs = state_metadata(name, values.ndim)
+    meta = {"dimension_names": dims, "attributes": attrs, "overwrite": True}
     if values.size == 0:
-        arr = group.create_array(name, shape=values.shape, dtype=values.dtype, overwrite=True)
+        arr = group.create_array(name, shape=values.shape, dtype=values.dtype, **meta)
     else:
         arr = group.create_array(
-            name, shape=values.shape, dtype=values.dtype, chunks=values.shape, overwrite=True
+            name, shape=values.shape, dtype=values.dtype, chunks=values.shape, **meta
         )
         arr[...] = values
     return arr
@@ -129,12 +133,15 @@ class RunStore:
             if key in series:
                 arr = series[key]
             else:
+                dims, attrs = series_metadata(key)
                 arr = series.create_array(
                     key,
                     shape=(self._length,),
                     dtype=np.float64,
                     chunks=(SERIES_CHUNK,),
                     fill_value=np.nan,
+                    dimension_names=dims,
+                    attributes=attrs,
                 )
             arr.resize((self._length + count,))
             arr[self._length :] = values
@@ -218,7 +225,10 @@ def write_particle_store(path, arrays, attrs=None):
     root = zarr.open_group(str(tmp), mode="w", zarr_format=3)
     for name, values in arrays.items():
         data = np.ascontiguousarray(values, dtype=np.float64)
-        root.create_array(name, data=data, chunks=(max(data.size, 1),))
+        dims, meta = state_metadata(name)
+        root.create_array(
+            name, data=data, chunks=(max(data.size, 1),), dimension_names=dims, attributes=meta
+        )
     if attrs:
         root.attrs.update(attrs)
     if path.exists():

@@ -1,5 +1,6 @@
-"""The outputs of the numerics rules: the tables, the recommendation, the figures and the
-no-silent-garbage check of ``accuracy`` and ``stability``.
+"""The outputs of the numerics rules: the tables, the recommendation and the no-silent-garbage
+check of ``accuracy`` and ``stability`` (their figures are drawn from these tables by
+:mod:`pipeline.figures.numerics_files`).
 """
 
 from __future__ import annotations
@@ -11,8 +12,6 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from pipeline.figures.common import save
-from pipeline.figures.numerics import stability_map, work_precision
 from pipeline.numerics.accuracy import macro_table, recommend, work_precision_table
 from pipeline.numerics.packing import add_packing_limits
 from pipeline.numerics.stability import assert_no_silent_garbage, check_map, stability_limits
@@ -38,10 +37,10 @@ def _study_time_scales(config: dict) -> dict:
 def write_accuracy(
     config: dict, inputs: dict, outputs: dict, dpi: int = 150, servo_times: dict | None = None
 ) -> dict:
-    """Rule ``accuracy``: the tidy work-precision table, the runs table, the recommendation
-    (YAML) and the figure, from the micro table and the run tables of the sweep, reference
+    """Rule ``accuracy_tables``: the tidy work-precision table, the runs table and the
+    recommendation (YAML), from the micro table and the run tables of the sweep, reference
     and spread jobs; ``servo_times`` (name: s) go into the notes. Returns the
-    recommendation."""
+    recommendation. Rule ``accuracy_figure`` draws the figure from these files."""
     micro = pd.read_csv(inputs["micro"])
     frames = [pd.read_csv(inputs["reference"])]
     for key in ("sweeps", "spread"):
@@ -81,15 +80,14 @@ def write_accuracy(
     rec["notes"] = notes
     with open(outputs["recommendation"], "w") as fh:
         yaml.safe_dump(plain(rec), fh, sort_keys=False)
-    fig = work_precision(table, rec)
-    save(fig, outputs["figure"], dpi=dpi)
     print(yaml.safe_dump(plain(rec), sort_keys=False), flush=True)
     return rec
 
 
 def write_stability(cell_tables: list[str], outputs: dict, dpi: int = 150) -> dict:
-    """Rule ``stability``: the map and limits tables, the figure, and the no-silent-garbage
-    check (written to ``outputs['check']``, then raised as SilentGarbageError if it fails)."""
+    """Rule ``stability_tables``: the map and limits tables and the no-silent-garbage check
+    (written to ``outputs['check']``, then raised as SilentGarbageError if it fails); rule
+    ``stability_figure`` draws the figure from the tables."""
     cells = pd.concat([pd.read_csv(p) for p in cell_tables], ignore_index=True)
     limits = stability_limits(cells)
     # the loaded packing's own limit beside the single-contact theory (pipeline/numerics/packing.py)
@@ -97,8 +95,6 @@ def write_stability(cell_tables: list[str], outputs: dict, dpi: int = 150) -> di
     Path(outputs["map"]).parent.mkdir(parents=True, exist_ok=True)
     cells.to_csv(outputs["map"], index=False)
     limits.to_csv(outputs["limits"], index=False)
-    fig = stability_map(cells, limits)
-    save(fig, outputs["figure"], dpi=dpi)
     summary = check_map(cells)
     write_json(summary, outputs["check"])
     print(limits.to_string(), flush=True)

@@ -1,7 +1,7 @@
 # Helpers shared by the rules: paths, target lists, params and resources from the config,
 # then those of the numerics studies (last section). The logic lives in pipeline/targets.py,
 # pipeline/scenarios.py and pipeline/numerics/; these are thin adapters.
-from pipeline import config_check, scenarios, targets
+from pipeline import animation, config_check, scenarios, targets
 from pipeline.numerics import accuracy as numerics_accuracy
 from pipeline.numerics import stability as numerics_stability
 from pipeline.numerics import study as numerics_study
@@ -107,9 +107,14 @@ def compaction_input(wildcards):
 def compaction_scene_params(wildcards, input):
     """The full scene dict of one compaction run (a params change reruns the job)."""
     case = targets.find_case(config, wildcards.scenario, wildcards.case)
-    return scenarios.compaction_scene(
+    scene = scenarios.compaction_scene(
         config, case.scenario, case.speed, int(wildcards.seed), str(input.specimen)
     )
+    # an animated run records snapshots for its frames; the other runs' scenes stay as they are
+    every = animation.snapshot_interval(
+        config, "compaction", wildcards.scenario, wildcards.case, wildcards.seed
+    )
+    return animation.with_snapshot_interval(scene, every)
 
 
 def biaxial_input(wildcards):
@@ -120,7 +125,13 @@ def biaxial_input(wildcards):
 def biaxial_config_params(wildcards):
     """The config blocks a biaxial scene is built from (the box comes from the store)."""
     keys = ("material", "membrane", "servo", "numerics", "record", "biaxial")
-    return {k: config[k] for k in keys}
+    params = {k: config[k] for k in keys}
+    every = animation.snapshot_interval(
+        config, "biaxial", wildcards.scenario, wildcards.case, wildcards.seed
+    )
+    if every:  # only an animated run's params change
+        params["snapshot_interval"] = every
+    return params
 
 
 def aggregate_params(wildcards):
@@ -176,6 +187,14 @@ def figure_inputs(wildcards):
     for name in ("fig03_size_distribution.png", "fig04_initial_arrangement.png"):
         files[targets.figure_key(name)] = targets.figure_path(config, name)
     return files
+
+
+def table_outputs():
+    """The aggregate tables, wrapped for the report with their captions (report/tables/)."""
+    return {
+        key: report(path, caption=f"../report/tables/{key}.rst", category="Tables")
+        for key, path in targets.table_paths_by_key(config).items()
+    }
 
 
 def figure_outputs():
@@ -261,3 +280,24 @@ def accuracy_specimen_params(wildcards):
 def accuracy_specimen_of_seed(wildcards):
     """The specimen of one seed of the seed-spread runs."""
     return _accuracy_specimen(wildcards.seed)
+
+
+# ---- outputs (outputs.smk): the animated runs and their video files (pipeline/animation.py) ----
+
+ANIMATION_FORMAT = animation.video_format()  # mp4, or gif where no encoder is installed
+
+
+wildcard_constraints:
+    kind="compaction|biaxial",
+
+
+def animation_files():
+    """The video of every run of animations.runs."""
+    runs = animation.animated_runs(config)
+    return [animation.animation_path(config, run, ANIMATION_FORMAT) for run in runs]
+
+
+def animation_params(wildcards):
+    """Frames per second, frame width (px) and dpi of the videos."""
+    block = config["animations"]
+    return {k: int(block[k]) for k in ("fps", "width_px", "dpi")}

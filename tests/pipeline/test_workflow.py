@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from workflow_helpers import HERE, ROOT, load_config, snakemake
 
-from pipeline import targets
+from pipeline import animation, targets
 from pipeline.numerics import stability
 
 
@@ -46,9 +46,11 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "accuracy_sweep": len(study["integrators"]),
         "accuracy_reference": 1,
         "accuracy_spread": n_accuracy_seeds,
-        "accuracy": 1,
+        "accuracy_tables": 1,
+        "accuracy_figure": 1,
         "stability_case": len(stability.stability_cases(config)),
-        "stability": 1,
+        "stability_tables": 1,
+        "stability_figure": 1,
     }
     expected = {
         "specimen": n_seeds,
@@ -56,7 +58,8 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "biaxial_run": len(targets.biaxial_cases(config)) * n_seeds,
         "specimen_figures": 1,
         "aggregate": 1,
-        "figures": 1,
+        "study_figures": 1,
+        "animation": len(config["animations"]["runs"]),
         "all": 1,
         **numerics_jobs,
     }
@@ -72,6 +75,8 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         assert path in out
     for name in targets.FIGURES:
         assert targets.figure_path(config, name) in out
+    for run in animation.animated_runs(config):
+        assert animation.animation_path(config, run) in out
 
 
 @pytest.mark.parametrize(
@@ -82,7 +87,21 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         ("combined", {"specimen": 3, "compact": 3}),
         ("biaxial", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
         ("aggregate", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
-        ("figures", {"specimen": 3, "compact": 18, "biaxial_run": 18, "aggregate": 1}),
+        (
+            "figures",
+            {
+                "specimen": 3,
+                "compact": 18,
+                "biaxial_run": 18,
+                "aggregate": 1,
+                "study_figures": 1,
+                "specimen_figures": 1,
+                "accuracy_figure": 1,
+                "stability_figure": 1,
+            },
+        ),
+        # the default selection: scenario 1 at 0.5 and 0.01 m/s, 2, 3 and one biaxial test
+        ("animations", {"specimen": 1, "compact": 4, "biaxial_run": 1, "animation": 5}),
     ],
 )
 def test_named_targets(tmp_path, target, expected):
@@ -134,11 +153,15 @@ def _expected_files(config):
     return files
 
 
-def _check_rerun_of_figures(tmp_path, results, env_extra, configfile):
-    """Delete the figures; a dry run of `figures` must plan the figure rules only."""
+FIGURE_RULES = {"study_figures", "specimen_figures", "accuracy_figure", "stability_figure"}
+
+
+def _check_rerun_of_figures(tmp_path, results, env_extra, configfile, target="figures"):
+    """Delete the figures; a dry run of ``target`` must plan the figure rules only (no solver
+    job, no table)."""
     shutil.rmtree(results / "figures")
     res = snakemake(
-        "figures",
+        target,
         "-n",
         "--nolock",
         "--configfile",
@@ -149,7 +172,49 @@ def _check_rerun_of_figures(tmp_path, results, env_extra, configfile):
     )
     assert res.returncode == 0, res.stdout + res.stderr
     jobs = _jobs(res.stdout + res.stderr)
-    assert set(jobs) == {"figures", "specimen_figures", "total"}, jobs
+    expected = FIGURE_RULES if target == "figures" else {"study_figures", "specimen_figures"}
+    assert set(jobs) - {"figures", "total"} == expected, jobs
+
+
+NUMERICS_TABLES = ("accuracy_work_precision", "accuracy_runs", "stability_map", "stability_limits")
+
+
+def _check_report(report, config):
+    """The report (a zip: report.html and the files) holds every figure and table."""
+    import zipfile
+
+    with zipfile.ZipFile(report) as z:
+        names = z.namelist()
+    want = [name for name in targets.FIGURES] + [
+        Path(p).name for p in targets.table_paths(config).values()
+    ]
+    want += ["accuracy_work_precision.png", "stability_map.png"]
+    want += [f"{name}.csv" for name in NUMERICS_TABLES]
+    for name in want:
+        assert any(n.endswith("/" + name) for n in names), (name, names[:20])
+
+
+def _check_animations(config, results):
+    """Every selected run has its video; only the selected runs' scenes record snapshots at
+    an interval, the others are the scenes they would be without animations."""
+    import yaml
+
+    runs = animation.animated_runs(config)
+    assert runs
+    for run in runs:
+        video = Path(animation.animation_path(config, run))
+        assert video.stat().st_size > 1000, video
+        scene = yaml.safe_load((results / "scenes" / f"{run.name}.yaml").read_text())
+        assert scene["record"]["snapshot_interval"] == run.snapshot_interval
+    selected = {run.name for run in runs}
+    plain = [
+        p
+        for p in (results / "scenes").rglob("*.yaml")
+        if str(p.relative_to(results / "scenes").with_suffix("")) not in selected
+    ]
+    assert plain
+    for path in plain:
+        assert "snapshot_interval" not in yaml.safe_load(path.read_text())["record"], path
 
 
 def test_workflow_with_a_stand_in_solver(tmp_path):
@@ -165,6 +230,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     quick = ROOT / "config" / "quick.yaml"
     res = snakemake(
         "study",  # the paper's chain; the numerics studies need the real solver
+        "animations",
         "--cores",
         "2",
         "--nolock",
@@ -179,6 +245,7 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     config["results_dir"] = str(results)
     for path in _expected_files(config):
         assert Path(path).exists(), path
+    _check_animations(config, results)
     report = tmp_path / "report.html"
     res = snakemake(
         "study",
@@ -193,7 +260,8 @@ def test_workflow_with_a_stand_in_solver(tmp_path):
     )
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert report.stat().st_size > 10_000
-    _check_rerun_of_figures(tmp_path, results, env, quick)
+    # the numerics studies need the real solver: their figures are checked end to end
+    _check_rerun_of_figures(tmp_path, results, env, quick, target="study_figures")
 
 
 @pytest.mark.slow
@@ -215,6 +283,25 @@ def test_quick_study_end_to_end(tmp_path):
     assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
     config = load_config("quick.yaml")
     config["results_dir"] = str(results)
-    for path in _expected_files(config):
+    numerics_files = [
+        f"{results}/figures/accuracy_work_precision.png",
+        f"{results}/figures/stability_map.png",
+        *(f"{results}/tables/{name}.csv" for name in NUMERICS_TABLES),
+    ]
+    for path in _expected_files(config) + numerics_files:
         assert Path(path).exists(), path
+    _check_animations(config, results)
+    # the report of the quick results: every figure and table, each with its caption
+    report = tmp_path / "report.zip"
+    res = snakemake(
+        "--nolock",
+        "--configfile",
+        str(quick),
+        "--report",
+        str(report),
+        "--config",
+        f"results_dir={results}",
+    )
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    _check_report(report, config)
     _check_rerun_of_figures(tmp_path, results, None, quick)
