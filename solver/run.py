@@ -29,6 +29,7 @@ from .kernels.state import (
     GEAR5,
     NONFINITE,
     OVERLAP,
+    PRESSURE,
     REBUILD,
     VELOCITY,
     VERLET,
@@ -40,12 +41,12 @@ from .kernels.state import (
     Walls,
 )
 from .kernels.step import advance, advance_threads, evaluate_forces
-from .kernels.walls import loaded_length
+from .kernels.walls import loaded_length, pressure_walls_kinetic_energy, pressure_walls_start
 from .scene import SceneError, critical_time_step, load_particles, load_scene, membrane_properties
 from .store import RunStore
 
 SIDES = ("left", "right", "bottom", "top")
-MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE}
+MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE, "pressure": PRESSURE}
 INWARD = np.array([1.0, -1.0, 1.0, -1.0])
 
 
@@ -156,6 +157,10 @@ class Simulation:
             tangential_force=np.zeros(4),
             contacts=np.zeros(4, np.int64),
             target_force=np.zeros(4),
+            mass=np.zeros(4),
+            damping=np.zeros(4),
+            rigid_velocity=np.zeros(4),
+            rigid_acceleration=np.zeros(4),
             spring=np.zeros((self.n, 4)),
             normal_force_pair=np.zeros((self.n, 4)),
             tangential_force_pair=np.zeros((self.n, 4)),
@@ -267,6 +272,7 @@ class Simulation:
             self.has_gravity,
             bool(self.chains),
             self.has_friction,
+            bool(np.any((self.walls.mode == PRESSURE) & (self.walls.active == 1))),
             self.threads,
             self.stage_start_time if stage_start_time is None else stage_start_time,
             table_t,
@@ -344,6 +350,7 @@ class Simulation:
             g[1, rows] = p.velocity[rows] * self.dt
             g[2, rows] = accel[rows] * 0.5 * self.dt**2
             g[3:, rows] = 0.0
+        pressure_walls_start(self.walls, p, self.membranes, pressure, self.material.membrane_radius)
 
     def _pressure_now(self):
         from .kernels.walls import table_value
@@ -362,8 +369,11 @@ class Simulation:
             self.stage_start_time = float(self.accumulators[2])
             self.stage_ke_peak = 0.0
             self.stage_height0 = float(self.walls.position[3] - self.walls.position[2])
+        joined = []  # walls that become pressure walls with this stage
         for side, wall in stage.get("walls", {}).items():
             k = SIDES.index(side)
+            if fresh and wall["mode"] == "pressure" and self.walls.mode[k] != PRESSURE:
+                joined.append((k, wall))
             self.walls.mode[k] = MODES[wall["mode"]]
             self.walls.speed[k] = wall["velocity"]
             self.walls.max_displacement[k] = wall["max_displacement"]
@@ -377,6 +387,29 @@ class Simulation:
                 self.walls.servo_integral[k] = 0.0
         if stage["membranes"] and not self.chains and fresh:
             self._insert_membranes()
+        if joined:
+            self._start_pressure_walls(joined)
+
+    def _start_pressure_walls(self, joined):
+        """Mass, damping and initial state of the walls that become rigid bodies under
+        pressure (STUDY section 8): they keep the speed they had; default mass = the
+        membrane chain's mass per length times the length the wall loads now."""
+        w = self.walls
+        mem = self.membrane or membrane_properties(
+            self.scene, self.particles.radius[self.particles.kind == 0]
+        )
+        per_length = mem["density"] * math.pi * mem["radius"] ** 2 * self.thickness
+        per_length /= mem["spacing"]
+        for k, wall in joined:
+            length = loaded_length(
+                w, self.particles, self.membranes, k, self.material.membrane_radius
+            )
+            w.mass[k] = wall["mass"] if "mass" in wall else per_length * length
+            w.damping[k] = wall.get("damping", 0.0)
+            w.rigid_velocity[k] = w.inward_velocity[k]
+        pressure_walls_start(
+            w, self.particles, self.membranes, self._pressure_now(), self.material.membrane_radius
+        )
 
     def _insert_membranes(self):
         """Replace the left and right walls by particle chains where the walls stand."""
@@ -459,6 +492,24 @@ class Simulation:
             return None
         return max(1, int(math.ceil(min(candidates) - 1e-6)))
 
+    def _steps_to_displacement_mark(self):
+        """Steps until the stop wall (or the bottom one) of a velocity stage has moved to the
+        next multiple of ``record.every_displacement``, or None: every wall speed then gets
+        its F(u) at the same resolution in u."""
+        du = self.scene["record"].get("every_displacement")
+        if du is None:
+            return None
+        side = self.scene["stages"][self.stage_index]["stop"].get("wall", "bottom")
+        k = SIDES.index(side)
+        w = self.walls
+        if not w.active[k] or w.mode[k] != VELOCITY or w.speed[k] <= 0.0:
+            return None
+        moved = self.displacement(side)
+        if moved >= w.max_displacement[k] - 1e-12:
+            return None
+        target = (math.floor(moved / du + 1e-6) + 1.0) * du
+        return max(1, int(math.ceil((target - moved) / (w.speed[k] * self.dt) - 1e-6)))
+
     def stage_progress(self):
         """How far the current stage is towards its stop condition, 0..1, or None."""
         stop = self.scene["stages"][self.stage_index]["stop"]
@@ -513,7 +564,7 @@ class Simulation:
         """True when every force-controlled wall carries its target within ``tolerance``."""
         w = self.walls
         for k in range(4):
-            if w.active[k] and w.mode[k] == FORCE:
+            if w.active[k] and (w.mode[k] == FORCE or w.mode[k] == PRESSURE):
                 target = w.target_force[k]
                 if abs(w.force[k] - target) > tolerance * max(abs(target), 1e-12):
                     return False
@@ -532,7 +583,7 @@ class Simulation:
         grains = p.kind == 0
         grain_area = float(np.sum(math.pi * p.radius[grains] ** 2))
         work, lost, t = self.accumulators
-        energy = e_total + e_el
+        energy = e_total + e_el + pressure_walls_kinetic_energy(w)
         if self.energy0 is None:
             self.energy0 = energy
         residual_abs = work - (energy - self.energy0) - lost
@@ -547,7 +598,9 @@ class Simulation:
                 float(w.membrane_force[k]) if active else math.nan
             )
             record[f"wall_{side}_target"] = (
-                float(w.target_force[k]) if active and w.mode[k] == FORCE else math.nan
+                float(w.target_force[k])
+                if active and (w.mode[k] == FORCE or w.mode[k] == PRESSURE)
+                else math.nan
             )
             record[f"wall_{side}_loaded_length"] = (
                 loaded_length(w, p, self.membranes, k, self.material.membrane_radius)
@@ -795,6 +848,9 @@ class Simulation:
         event = self._steps_to_event()
         if event is not None:
             n = min(n, event)
+        mark = self._steps_to_displacement_mark()
+        if mark is not None:
+            n = min(n, mark)
         self.advance(n)
         record = self._record()
         self._energy_guard()

@@ -11,6 +11,8 @@ import math
 
 from numba import njit
 
+from .state import BOTTOM, PRESSURE
+
 
 @njit(cache=True, error_model="numpy")
 def bond_forces(particles, membranes, material, time_step):
@@ -118,7 +120,7 @@ def constrain_chain_ends(particles, membranes, walls, material, time_step, after
 
 
 @njit(cache=True, error_model="numpy")
-def chain_end_reactions(particles, membranes, time_step):
+def chain_end_reactions(particles, membranes, time_step, walls):
     """Vertical force the walls exert on the chain ends so that they follow the walls, N.
 
     The reaction balances the other forces on the end; it is stored in
@@ -126,7 +128,8 @@ def chain_end_reactions(particles, membranes, time_step):
     (the ends have prescribed vertical motion). Returns the work the walls did on the ends
     over this step, J: the work against the other forces plus the ends' change of vertical
     kinetic energy (a servo wall changes speed; without that term the energy the ends gain
-    would come from nowhere).
+    would come from nowhere). On a pressure wall that work is internal: the ends
+    ride on the wall, whose load does the work, and it is not counted.
     """
     force = particles.force
     velocity = particles.velocity
@@ -141,7 +144,8 @@ def chain_end_reactions(particles, membranes, time_step):
             # servo sees (the inertia of the end is left out of it: with a stiff servo it
             # would feed back through the wall's own acceleration)
             membranes.end_reaction[c, end] = -force[i, 1]
-            work += 0.5 * mass[i] * (v_new * v_new - v_old * v_old)
-            work -= force[i, 1] * v_new * time_step
+            if walls.mode[BOTTOM + end] != PRESSURE:  # bottom, top
+                work += 0.5 * mass[i] * (v_new * v_new - v_old * v_old)
+                work -= force[i, 1] * v_new * time_step
             force[i, 1] = 0.0
     return work

@@ -48,7 +48,7 @@ Walls = namedtuple(
         "position",  # [4] line coordinate of left, right, bottom, top, m
         "origin",  # [4] position at the start of the run, m
         "inward_velocity",  # [4] current inward speed, m/s
-        "mode",  # [4] int64: 0 fixed, 1 velocity, 2 force
+        "mode",  # [4] int64: 0 fixed, 1 velocity, 2 force (servo), 3 pressure (rigid body)
         "active",  # [4] int64: 1 wall present, 0 removed (replaced by a membrane)
         "speed",  # [4] prescribed inward speed, m/s (velocity mode)
         "max_displacement",  # [4] inward displacement at which a velocity wall stops, m
@@ -61,7 +61,11 @@ Walls = namedtuple(
         "membrane_force",  # [4] the part of ``force`` carried by membrane chain ends, N
         "tangential_force",  # [4] tangential force of the wall on the specimen, N
         "contacts",  # [4] int64, particles touching the wall
-        "target_force",  # [4] servo target p(t) L(t), N
+        "target_force",  # [4] servo target p(t) L(t), N (pressure walls: the load p(t) L(t))
+        "mass",  # [4] mass of a pressure wall, kg (0 for the other modes)
+        "damping",  # [4] viscous damping rate of a pressure wall, 1/s (force -rate mass v)
+        "rigid_velocity",  # [4] inward velocity of a pressure wall at the step's end, m/s
+        "rigid_acceleration",  # [4] inward acceleration of a pressure wall, m/s^2
         "spring",  # [n, 4] tangential springs of particle-wall contacts, m
         "normal_force_pair",  # [n, 4] N
         "tangential_force_pair",  # [n, 4] N
@@ -113,6 +117,7 @@ Control = namedtuple(
         "has_gravity",  # bool
         "has_membrane",  # bool
         "has_friction",  # bool
+        "has_pressure_walls",  # bool: some wall is a rigid body under pressure (walls.py)
         "threads",  # int: > 1 runs the large-N passes on that many threads (parallel.py)
         "stage_start_time",  # s, origin of the pressure table
         "pressure_time",  # [k] s, stage time
@@ -122,7 +127,7 @@ Control = namedtuple(
 
 # integer codes
 VERLET, GEAR5 = 0, 1
-FIXED, VELOCITY, FORCE = 0, 1, 2
+FIXED, VELOCITY, FORCE, PRESSURE = 0, 1, 2, 3
 LEFT, RIGHT, BOTTOM, TOP = 0, 1, 2, 3
 
 # status codes returned by the time loop

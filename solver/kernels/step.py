@@ -32,7 +32,7 @@ from .parallel import (
     parallel_pays,
 )
 from .state import BOTTOM, DONE, NONFINITE, OVERLAP, REBUILD, TOP, VERLET
-from .walls import move_walls, table_value, wall_work_end
+from .walls import move_walls, pressure_walls_correct, table_value, wall_work_end
 
 # accumulator slots
 WORK, DISSIPATED, TIME = 0, 1, 2
@@ -117,7 +117,7 @@ def _force_evaluation(threaded):
             work += pressure_forces(
                 particles, membranes, pressure, material.thickness, step_velocity, dt
             )
-            work += chain_end_reactions(particles, membranes, dt)
+            work += chain_end_reactions(particles, membranes, dt, walls)
             # the walls carry the chain ends: their reactions are part of the wall force the
             # servo controls and records (their work is counted above, not in the walls' work)
             walls.membrane_force[BOTTOM] = 0.0
@@ -293,6 +293,12 @@ def _time_loop(threaded):
                     dt,
                     control.gear_alpha0,
                 )
+            if control.has_pressure_walls:
+                wall_work, wall_lost = pressure_walls_correct(
+                    walls, particles, membranes, pressure, material.membrane_radius, dt
+                )
+                work += wall_work
+                lost += wall_lost
             if control.has_membrane:
                 constrain_chain_ends(particles, membranes, walls, material, dt, False)
             accumulators[WORK] += work
