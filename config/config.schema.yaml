@@ -170,12 +170,37 @@ properties:
         type: array
         default: []
         items: {type: number, minimum: 0, maximum: 1000.0}               # s
+      every_displacement:
+        description: also record each time the stop wall has moved this far (m), so every wall speed's F(u) has the same resolution
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1.0
 
   scenarios:
     type: object
     additionalProperties: false
     required: [walls, membrane, combined]
     properties:
+      wall_model:
+        description: >
+          top and bottom walls while the membranes are on (scenarios 2 and 3): servo (force
+          servo) or pressure (rigid wall of the membrane's inertia per length under p L);
+          the compared models run on compare_seeds only
+        type: object
+        additionalProperties: false
+        required: [default]
+        properties:
+          default: {enum: [servo, pressure]}
+          compare:
+            type: array
+            uniqueItems: true
+            items: {enum: [servo, pressure]}
+          compare_seeds:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: integer, minimum: 0, maximum: 4294967295}
+          damping: {type: number, minimum: 0, maximum: 1.0e+6}      # 1/s, pressure walls
       walls:
         type: object
         additionalProperties: false

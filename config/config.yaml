@@ -57,8 +57,13 @@ record:
   every_steps: 50             # time-series sample interval (1e-4 s at dt = 2e-6 s)
   snapshot_displacements: [1.0e-3]   # m, bottom-wall displacement of the force networks (Fig 6, 10)
   snapshot_times: []          # s
+  every_displacement: 1.0e-5  # m, also a record every 10 um of the stop wall: F(u) alike for every speed
 
 scenarios:                    # STUDY section 4
+  wall_model:                 # top and bottom walls while membranes are on (scenarios 2, 3; docs/solver.md)
+    default: pressure         # rigid walls of the membrane's inertia per length under p L (STUDY 8)
+    compare: [servo]          # the force servo as well ...
+    compare_seeds: [0]        # ... on seed 0 only
   walls:                      # scenario 1: four rigid walls inward at v until each moved u
     speeds: [0.50, 0.20, 0.05, 0.01]   # m/s
     displacement: 3.0e-3      # m

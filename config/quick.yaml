@@ -48,8 +48,10 @@ record:
   every_steps: 20
   snapshot_displacements: [3.3e-4]
   snapshot_times: []
+  every_displacement: 1.0e-5
 
 scenarios:
+  wall_model: {default: pressure, compare: [servo], compare_seeds: [0]}
   walls:
     speeds: [0.20, 0.05]
     displacement: 1.0e-3

@@ -108,20 +108,41 @@ def walls_stage(speed: float, displacement: float) -> dict:
     }
 
 
-def membrane_stage(config: dict, settings: dict) -> dict:
-    """Stage ``membrane``: membranes on, pressure ramp ``0 -> p`` in ``ramp_time``, hold to rest."""
+def loaded_wall(config: dict, wall_model: str | None) -> dict:
+    """Top or bottom wall under the stage pressure: the servo (``servo``, docs/scene.md) or a
+    rigid wall of the membrane's inertia per length under p L (``pressure``, STUDY section 8,
+    with ``scenarios.wall_model.damping`` [1/s] if given)."""
+    if wall_model in (None, "servo"):
+        return _servo(config)
+    if wall_model != "pressure":
+        raise ValueError(f"unknown wall model {wall_model!r} (servo, pressure)")
+    wall = {"mode": "pressure"}
+    damping = config["scenarios"].get("wall_model", {}).get("damping")
+    if damping:
+        wall["damping"] = _f(damping)
+    return wall
+
+
+def membrane_stage(config: dict, settings: dict, wall_model: str | None = None) -> dict:
+    """Stage ``membrane``: membranes on, pressure ramp ``0 -> p`` in ``ramp_time``, hold to rest;
+    the top and bottom walls by ``wall_model`` (:func:`loaded_wall`)."""
     ramp = _f(settings["ramp_time"])
     return {
         "name": "membrane",
         "membranes": True,
         "pressure": {"time": [0.0, ramp], "value": [0.0, _f(settings["pressure"])]},
-        "walls": {"bottom": _servo(config), "top": _servo(config)},
+        "walls": {"bottom": loaded_wall(config, wall_model), "top": loaded_wall(config, wall_model)},
         "stop": _rest_stop(settings["hold"], after=ramp),
     }
 
 
 def compaction_scene(
-    config: dict, scenario: str, speed: float | None, seed: int, specimen_store: str
+    config: dict,
+    scenario: str,
+    speed: float | None,
+    seed: int,
+    specimen_store: str,
+    wall_model: str | None = None,
 ) -> dict:
     """Scene of one compaction run.
 
@@ -133,6 +154,8 @@ def compaction_scene(
         ``membrane``; ``None`` or the configured speed for ``combined``.
     seed : specimen seed (recorded in the store).
     specimen_store : path of the specimen store (arrays x, y, radius).
+    wall_model : top and bottom walls while the membranes are on (``servo``, ``pressure``;
+        None: the servo).
     """
     sc = config["scenarios"]
     record = {
@@ -140,6 +163,8 @@ def compaction_scene(
         "snapshot_displacements": [_f(u) for u in config["record"]["snapshot_displacements"]],
         "snapshot_times": [_f(t) for t in config["record"].get("snapshot_times", [])],
     }
+    if "every_displacement" in config["record"]:  # F(u) at the same resolution for every speed
+        record["every_displacement"] = _f(config["record"]["every_displacement"])
     scene = _base_scene(
         config, seed, {"store": str(specimen_store)}, config["specimen"]["box"], record
     )
@@ -150,12 +175,12 @@ def compaction_scene(
             raise ValueError(f"speed {speed} m/s is not in scenarios.walls.speeds")
         stages = [walls_stage(speed, sc["walls"]["displacement"])]
     elif scenario == "membrane":
-        stages = [membrane_stage(config, sc["membrane"])]
+        stages = [membrane_stage(config, sc["membrane"], wall_model)]
     elif scenario == "combined":
         c = sc["combined"]
         if speed is not None and abs(_f(speed) - _f(c["speed"])) > 1e-12:
             raise ValueError(f"speed {speed} m/s is not scenarios.combined.speed")
-        stages = [walls_stage(c["speed"], c["displacement"]), membrane_stage(config, c)]
+        stages = [walls_stage(c["speed"], c["displacement"]), membrane_stage(config, c, wall_model)]
     else:
         raise ValueError(f"unknown scenario {scenario!r} (walls, membrane, combined)")
     scene["stages"] = stages

@@ -49,7 +49,8 @@ def parse_run_path(path: str) -> RunRef:
     if m is None:
         raise ValueError(f"not a run store path .../scenario/case/seedN.zarr: {path}")
     case = m["case"]
-    speed = float(case[1:]) if case.startswith("v") else float("nan")
+    # a compared wall model's case has a suffix: v0.01_servo
+    speed = float(case[1:].split("_")[0]) if case.startswith("v") else float("nan")
     return RunRef(str(path), m["scenario"], case, speed, int(m["seed"]))
 
 

@@ -3,7 +3,11 @@
 A compaction run is named by ``(scenario, case, seed)``. The *case* labels the variant of a
 scenario: ``v<speed>`` for the scenarios that move walls at a speed (``walls``: one case per
 speed, ``combined``: its single speed), ``p<pressure>`` for ``membrane`` (pressure only).
-Speeds are formatted with ``%g`` (``0.50 -> v0.5``, ``0.01 -> v0.01``).
+Speeds are formatted with ``%g`` (``0.50 -> v0.5``, ``0.01 -> v0.01``). The scenarios with
+membranes have a wall model for their top and bottom walls (``scenarios.wall_model``: the
+servo or the rigid wall under pressure, docs/solver.md): the default model's case has the plain
+label, each compared model's case the suffix ``_<model>`` (``p5000_servo``) and runs on
+``scenarios.wall_model.compare_seeds`` only.
 
 Paths are relative to ``config["results_dir"]``::
 
@@ -19,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 SCENARIOS = ("walls", "membrane", "combined")
+WALL_MODELS = ("servo", "pressure")
 
 COMPACTION_TABLES = ("compaction_runs.csv", "compaction_summary.csv", "compaction_series.parquet")
 BIAXIAL_TABLES = ("biaxial_runs.csv", "biaxial_summary.csv", "biaxial_series.parquet")
@@ -27,11 +32,38 @@ CHECK_TABLES = ("physical_checks.csv",)
 
 @dataclass(frozen=True)
 class Case:
-    """One compaction variant: scenario, case label and wall speed (m/s; None for membrane)."""
+    """One compaction variant: scenario, case label, wall speed (m/s; None for membrane) and
+    the top and bottom walls' model while the membranes are on (None for ``walls``)."""
 
     scenario: str
     case: str
     speed: float | None
+    wall_model: str | None = None
+    compared: bool = False  # a model other than the default: runs on the compare seeds only
+
+
+def wall_models(config: dict) -> tuple[str, list[str]]:
+    """(default wall model, the models compared with it) of ``scenarios.wall_model``; without
+    the block: the servo alone."""
+    block = config["scenarios"].get("wall_model", {})
+    default = block.get("default", "servo")
+    return default, [m for m in block.get("compare", []) if m != default]
+
+
+def case_seeds(config: dict, case: Case) -> list[int]:
+    """The seeds a case runs on: every seed, or for a compared wall model the
+    ``compare_seeds`` (default: the first seed) that are among them."""
+    seeds = [int(s) for s in config["seeds"]]
+    if not case.compared:
+        return seeds
+    want = config["scenarios"].get("wall_model", {}).get("compare_seeds", seeds[:1])
+    return [s for s in seeds if s in [int(w) for w in want]]
+
+
+def _membrane_cases(config: dict, scenario: str, label: str, speed: float | None) -> list[Case]:
+    default, compare = wall_models(config)
+    cases = [Case(scenario, label, speed, default)]
+    return cases + [Case(scenario, f"{label}_{m}", speed, m, True) for m in compare]
 
 
 def speed_label(speed: float) -> str:
@@ -51,10 +83,11 @@ def compaction_cases(config: dict, scenario: str | None = None) -> list[Case]:
     if "walls" in sc:
         cases += [Case("walls", speed_label(v), float(v)) for v in sc["walls"]["speeds"]]
     if "membrane" in sc:
-        cases.append(Case("membrane", pressure_label(sc["membrane"]["pressure"]), None))
+        label = pressure_label(sc["membrane"]["pressure"])
+        cases += _membrane_cases(config, "membrane", label, None)
     if "combined" in sc:
         v = float(sc["combined"]["speed"])
-        cases.append(Case("combined", speed_label(v), v))
+        cases += _membrane_cases(config, "combined", speed_label(v), v)
     if scenario is not None:
         cases = [c for c in cases if c.scenario == scenario]
     return cases
@@ -106,7 +139,7 @@ def compaction_stores(config: dict, scenario: str | None = None) -> list[str]:
     return [
         compaction_path(config, c.scenario, c.case, s)
         for c in compaction_cases(config, scenario)
-        for s in config["seeds"]
+        for s in case_seeds(config, c)
     ]
 
 
@@ -115,7 +148,7 @@ def biaxial_stores(config: dict) -> list[str]:
     return [
         biaxial_path(config, c.scenario, c.case, s)
         for c in biaxial_cases(config)
-        for s in config["seeds"]
+        for s in case_seeds(config, c)
     ]
 
 

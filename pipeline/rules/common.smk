@@ -8,7 +8,7 @@ SEEDS = [int(s) for s in config["seeds"]]
 
 wildcard_constraints:
     scenario="walls|membrane|combined",
-    case=r"[vp][0-9.e+-]+",
+    case=r"[vp][0-9.e+-]+(_servo|_pressure)?",
     seed=r"\d+",
 
 
@@ -40,6 +40,9 @@ def _check_config():
     for v in config["biaxial"].get("walls_speeds") or []:
         if not any(abs(float(v) - float(s)) <= 1e-12 for s in config["scenarios"]["walls"]["speeds"]):
             errors.append(f"biaxial.walls_speeds: {v} m/s is not one of scenarios.walls.speeds")
+    for seed in config["scenarios"].get("wall_model", {}).get("compare_seeds", []):
+        if int(seed) not in SEEDS:
+            errors.append(f"scenarios.wall_model.compare_seeds: {seed} is not one of seeds {SEEDS}")
     if errors:
         raise ValueError("invalid config:\n  " + "\n  ".join(errors))
 
@@ -106,7 +109,7 @@ def compaction_scene_params(wildcards, input):
     """The full scene dict of one compaction run (a params change reruns the job)."""
     case = targets.find_case(config, wildcards.scenario, wildcards.case)
     return scenarios.compaction_scene(
-        config, case.scenario, case.speed, int(wildcards.seed), str(input.specimen)
+        config, case.scenario, case.speed, int(wildcards.seed), str(input.specimen), case.wall_model
     )
 
 
