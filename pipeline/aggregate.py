@@ -9,6 +9,13 @@ Tables (results/tables/):
     side straightness [m] (NaN without membranes), energy-balance residual, final bottom-wall
     displacement [m], largest overlap ratio, the force network's F_max at the snapshot
     displacement [N], simulated time [s], steps, wall-clock time [s], status.
+    Also the structure columns of :func:`pipeline.packing.structure_columns`: wall model,
+    lateral and vertical strains and eps_x / eps_y, homogeneity (CV of the local area
+    fraction), fabric tensor and anisotropy, boundary-layer and interior area fractions.
+``density_profiles.csv``
+    local area fraction against the distance from the nearest wall or membrane, bins of
+    2 d50, at the network displacement and at the end of every compaction run
+    (:func:`pipeline.packing.density_profile_frame`).
 ``compaction_summary.csv``
     mean and std over seeds per scenario, case and speed (``<column>_mean``, ``<column>_std``,
     ``n_seeds``).
@@ -26,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pipeline.packing import density_profile_frame, structure_columns
 from pipeline.stores import (
     RunRef,
     find_snapshot,
@@ -129,6 +137,7 @@ def compaction_record(
             "time_final_s": _last(series, "time"),
         }
     )
+    row.update(structure_columns(ref, snapshot_displacement))
     row.update(_run_attrs(attrs))
     tagged = series.copy()
     for k, v in _ids(ref).items():
@@ -155,7 +164,7 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     """Mean and std over seeds of every numeric column, per scenario, case and speed."""
     if runs.empty:
         return pd.DataFrame(columns=["scenario", "case", "speed", "n_seeds"])
-    keys = ["scenario", "case", "speed"]
+    keys = ["scenario", "case", "speed"] + (["wall_model"] if "wall_model" in runs else [])
     numeric = [
         c for c in runs.columns if c not in ID_COLUMNS and pd.api.types.is_numeric_dtype(runs[c])
     ]
@@ -208,9 +217,14 @@ def aggregate(
         dask.delayed(biaxial_record)(parse_run_path(p), residual_fraction, dilatancy_window)
         for p in biaxial_stores
     ]
-    results = _compute(comp + biax, threads)
+    profiles = [
+        dask.delayed(density_profile_frame)(parse_run_path(p), snapshot_displacement)
+        for p in compaction_stores
+    ]
+    results = _compute(comp + biax + profiles, threads)
     comp_rows, comp_series = _frames(results[: len(comp)])
-    biax_rows, biax_series = _frames(results[len(comp) :])
+    biax_rows, biax_series = _frames(results[len(comp) : len(comp) + len(biax)])
+    profile_frames = results[len(comp) + len(biax) :]
     return {
         "compaction_runs": comp_rows,
         "compaction_summary": summarise(comp_rows),
@@ -218,6 +232,9 @@ def aggregate(
         "biaxial_runs": biax_rows,
         "biaxial_summary": summarise(biax_rows),
         "biaxial_series": biax_series,
+        "density_profiles": pd.concat(profile_frames, ignore_index=True)
+        if profile_frames
+        else pd.DataFrame(),
         "physical_checks": run_checks(compaction_stores, biaxial_stores, threads),
     }
 

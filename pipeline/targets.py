@@ -25,7 +25,12 @@ from dataclasses import dataclass
 SCENARIOS = ("walls", "membrane", "combined")
 WALL_MODELS = ("servo", "pressure")
 
-COMPACTION_TABLES = ("compaction_runs.csv", "compaction_summary.csv", "compaction_series.parquet")
+COMPACTION_TABLES = (
+    "compaction_runs.csv",
+    "compaction_summary.csv",
+    "compaction_series.parquet",
+    "density_profiles.csv",
+)
 BIAXIAL_TABLES = ("biaxial_runs.csv", "biaxial_summary.csv", "biaxial_series.parquet")
 CHECK_TABLES = ("physical_checks.csv",)
 

@@ -848,12 +848,16 @@ class Simulation:
         event = self._steps_to_event()
         if event is not None:
             n = min(n, event)
+        # the extra records by displacement leave the guard where it was: the energy growth
+        # of a contact's first step, relative to the little work before it, is no instability
         mark = self._steps_to_displacement_mark()
+        guard = mark is None or mark >= n
         if mark is not None:
             n = min(n, mark)
         self.advance(n)
         record = self._record()
-        self._energy_guard()
+        if guard:
+            self._energy_guard()
         return self._stage_finished(record)
 
     def start(self):

@@ -1,0 +1,238 @@
+"""Measures of a packing's structure: boundary layers, homogeneity, isotropy.
+
+A leaf module (numpy and scipy only, no other pipeline module), so that any analysis can use
+it: the compaction tables (:mod:`pipeline.aggregate`) and the fabric during shear.
+
+Local area fraction
+    Every grain gets the Voronoi cell of its centre (``scipy.spatial.Voronoi``). The walls
+    bound the cells through mirror images of the grains across each wall line (the bisector
+    of a grain and its image is the wall line); membrane particles are generators of their
+    own, so a membrane bounds the cells of the grains beside it. The local area fraction of
+    a set of grains is the sum of their disk areas over the sum of their cell areas.
+    (A plain, not a radical, Voronoi tessellation: for a polydisperse packing the cells
+    favour the small grains; the sums over a bin or a grid cell are what is reported.)
+Boundary layers
+    The local area fraction against the distance of the grain centres from the nearest
+    boundary (a wall line, or a membrane particle's surface), in bins of a given width
+    (``2 d50`` in the study).
+Homogeneity
+    The coefficient of variation (std / mean) of the local area fraction over a grid of
+    ``nx x ny`` cells of the enclosed region, grains assigned by their centres.
+Isotropy
+    The fabric tensor of the contact normals, F_ij = <n_i n_j> over the load-bearing
+    (normal force > 0) grain-grain contacts; its anisotropy a = 2 (l1 - l2) / (l1 + l2)
+    (l1 >= l2 its eigenvalues: 0 isotropic, 2 all normals parallel) and the direction of its
+    major axis (degrees from x); and the strain ratio eps_x / eps_y of a compaction from the
+    width and height of the specimen at its start and end.
+
+SI units: m, m^2; angles in degrees.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SIDES = ("left", "right", "bottom", "top")
+# the inward normal's axis and direction of each wall
+_AXIS = (0, 0, 1, 1)
+_INWARD = (1.0, -1.0, 1.0, -1.0)
+
+
+def voronoi_cell_areas(
+    x: np.ndarray,
+    y: np.ndarray,
+    kind: np.ndarray,
+    walls: list[float],
+    walls_active: list[int],
+) -> np.ndarray:
+    """Area [m^2] of each grain's (``kind == 0``) Voronoi cell, bounded by the active walls
+    (lines ``walls`` = left, right, bottom, top, m) and the membrane particles (``kind == 1``);
+    NaN for the membrane particles and for a grain whose cell is not closed."""
+    from scipy.spatial import ConvexHull, Voronoi
+
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    kind = np.asarray(kind)
+    grains = np.nonzero(kind == 0)[0]
+    points = [np.column_stack([x, y])]
+    for w in range(4):
+        if not walls_active[w]:
+            continue
+        image = np.column_stack([x[grains], y[grains]])
+        image[:, _AXIS[w]] = 2.0 * walls[w] - image[:, _AXIS[w]]
+        points.append(image)
+    vor = Voronoi(np.concatenate(points))
+    areas = np.full(x.shape[0], np.nan)
+    for i in grains:
+        region = vor.regions[vor.point_region[i]]
+        if not region or -1 in region:
+            continue
+        areas[i] = ConvexHull(vor.vertices[region]).volume  # a Voronoi cell is convex
+    return areas
+
+
+def boundary_distance(
+    x: np.ndarray,
+    y: np.ndarray,
+    radius: np.ndarray,
+    kind: np.ndarray,
+    walls: list[float],
+    walls_active: list[int],
+) -> np.ndarray:
+    """Distance [m] of each particle's centre from the nearest boundary: an active wall line
+    or the surface of a membrane particle (centre distance minus its radius)."""
+    from scipy.spatial import cKDTree
+
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    kind = np.asarray(kind)
+    xy = np.column_stack([x, y])
+    distance = np.full(x.shape[0], np.inf)
+    for w in range(4):
+        if walls_active[w]:
+            gap = _INWARD[w] * (xy[:, _AXIS[w]] - walls[w])
+            distance = np.minimum(distance, gap)
+    membrane = kind == 1
+    if np.any(membrane):
+        d, j = cKDTree(xy[membrane]).query(xy)
+        distance = np.minimum(distance, d - np.asarray(radius, float)[membrane][j])
+    return distance
+
+
+def _enclosed_box(x, kind, walls, walls_active, radius):
+    """(left, right, bottom, top) of the enclosed region, m: wall lines, or the inner surface
+    of the membranes (their mean centre x -/+ their radius)."""
+    box = [float(v) for v in walls]
+    membrane = np.asarray(kind) == 1
+    if not (walls_active[0] and walls_active[1]) and np.any(membrane):
+        xm = np.asarray(x, float)[membrane]
+        rm = float(np.mean(np.asarray(radius, float)[membrane]))
+        mid = 0.5 * (xm.min() + xm.max())
+        box[0] = float(np.mean(xm[xm < mid])) + rm
+        box[1] = float(np.mean(xm[xm >= mid])) - rm
+    return box
+
+
+def density_profile(
+    x, y, radius, kind, walls, walls_active, bin_width: float
+) -> dict[str, np.ndarray]:
+    """Local area fraction against the distance from the nearest boundary.
+
+    Returns arrays ``distance_lo``, ``distance_hi`` [m] (bins of ``bin_width`` from 0),
+    ``area_fraction`` (NaN for an empty bin) and ``grains`` (grains in the bin with a closed
+    cell)."""
+    radius = np.asarray(radius, float)
+    kind = np.asarray(kind)
+    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    distance = boundary_distance(x, y, radius, kind, walls, walls_active)
+    ok = (kind == 0) & np.isfinite(areas)
+    edges = np.arange(0.0, float(np.max(distance[ok])) + bin_width, bin_width)
+    index = np.digitize(distance[ok], edges) - 1
+    disk = np.pi * radius[ok] ** 2
+    cell = areas[ok]
+    bins = edges.shape[0] - 1
+    disk_sum = np.bincount(index, weights=disk, minlength=bins)[:bins]
+    cell_sum = np.bincount(index, weights=cell, minlength=bins)[:bins]
+    count = np.bincount(index, minlength=bins)[:bins]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = np.where(cell_sum > 0, disk_sum / cell_sum, np.nan)
+    return {
+        "distance_lo": edges[:-1],
+        "distance_hi": edges[1:],
+        "area_fraction": fraction,
+        "grains": count,
+    }
+
+
+def layer_area_fractions(
+    x, y, radius, kind, walls, walls_active, boundary_width: float, interior_from: float
+) -> tuple[float, float]:
+    """(local area fraction of the grains whose centres lie within ``boundary_width`` [m] of
+    the nearest boundary, that of the grains farther than ``interior_from`` [m]): the
+    boundary layer against the interior; NaN for an empty set."""
+    radius = np.asarray(radius, float)
+    kind = np.asarray(kind)
+    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    distance = boundary_distance(x, y, radius, kind, walls, walls_active)
+    ok = (kind == 0) & np.isfinite(areas)
+    out = []
+    for chosen in (ok & (distance <= boundary_width), ok & (distance > interior_from)):
+        cells = areas[chosen].sum()
+        out.append(float(np.pi * np.sum(radius[chosen] ** 2) / cells) if cells > 0 else np.nan)
+    return out[0], out[1]
+
+
+def area_fraction_cv(
+    x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8
+) -> float:
+    """Coefficient of variation (std / mean, ddof 0) of the local area fraction over an
+    ``nx x ny`` grid of the enclosed region (cells without grains left out)."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    radius = np.asarray(radius, float)
+    kind = np.asarray(kind)
+    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    left, right, bottom, top = _enclosed_box(x, kind, walls, walls_active, radius)
+    ok = (kind == 0) & np.isfinite(areas)
+    ix = np.clip(((x[ok] - left) / (right - left) * nx).astype(int), 0, nx - 1)
+    iy = np.clip(((y[ok] - bottom) / (top - bottom) * ny).astype(int), 0, ny - 1)
+    cell = ix * ny + iy
+    disk_sum = np.bincount(cell, weights=np.pi * radius[ok] ** 2, minlength=nx * ny)
+    cell_sum = np.bincount(cell, weights=areas[ok], minlength=nx * ny)
+    used = cell_sum > 0
+    fraction = disk_sum[used] / cell_sum[used]
+    if fraction.size == 0:
+        return float("nan")
+    return float(np.std(fraction) / np.mean(fraction))
+
+
+def fabric_tensor(x, y, kind, contact_i, contact_j, contact_normal_force) -> np.ndarray:
+    """F_ij = <n_i n_j> [2 x 2] over the grain-grain contacts with a positive normal force
+    (walls, j < 0, and membrane particles left out); NaN without such contacts."""
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    kind = np.asarray(kind)
+    ci = np.asarray(contact_i, dtype=np.int64)
+    cj = np.asarray(contact_j, dtype=np.int64)
+    fn = np.asarray(contact_normal_force, float)
+    keep = (cj >= 0) & (fn > 0.0)
+    ci, cj = ci[keep], cj[keep]
+    keep = (kind[ci] == 0) & (kind[cj] == 0)
+    ci, cj = ci[keep], cj[keep]
+    if ci.size == 0:
+        return np.full((2, 2), np.nan)
+    n = np.column_stack([x[cj] - x[ci], y[cj] - y[ci]])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    return n.T @ n / n.shape[0]
+
+
+def fabric_anisotropy(fabric: np.ndarray) -> tuple[float, float]:
+    """(anisotropy a = 2 (l1 - l2) / (l1 + l2), major axis direction in degrees from x in
+    [0, 180)) of a 2 x 2 fabric tensor; NaN for a NaN tensor."""
+    if not np.all(np.isfinite(fabric)):
+        return float("nan"), float("nan")
+    values, vectors = np.linalg.eigh(fabric)
+    major = vectors[:, 1]
+    angle = float(np.degrees(np.arctan2(major[1], major[0])) % 180.0)
+    return float(2.0 * (values[1] - values[0]) / (values[1] + values[0])), angle
+
+
+def compaction_strains(
+    width_start: float, height_start: float, width_end: float, height_end: float
+) -> dict[str, float]:
+    """Compressive strains of a compaction, eps = 1 - end / start, lateral (x) and vertical
+    (y), and their ratio eps_x / eps_y (1 for an isotropic compaction; NaN for eps_y = 0)."""
+    strain_x = 1.0 - width_end / width_start
+    strain_y = 1.0 - height_end / height_start
+    ratio = strain_x / strain_y if strain_y != 0.0 else float("nan")
+    return {"strain_x": float(strain_x), "strain_y": float(strain_y), "strain_ratio": float(ratio)}
+
+
+def specimen_width(series_row: dict) -> float:
+    """Width [m] of the specimen in one record (dict or row of docs/store.md's series):
+    between the side walls, or between the membranes' inner surfaces where they stand."""
+    left = series_row.get("wall_left_position", np.nan)
+    right = series_row.get("wall_right_position", np.nan)
+    if np.isfinite(left) and np.isfinite(right):
+        return float(right - left)
+    return float(series_row["membrane_right_x"] - series_row["membrane_left_x"])
