@@ -35,6 +35,12 @@ lateral stress (biaxial shear)
     the side-wall servo's tracking error with walls.
 friction angle
     ``sin phi`` at the peak and the residual (:mod:`pipeline.biaxial`) in a given range.
+strain ratio (every compaction with membranes)
+    the lateral and vertical compressive strains of the run, eps = 1 - end / start of the
+    specimen's width (side walls or the membranes' inner surfaces) and height, and
+    eps_x / eps_y (1 for an isotropic compaction; :mod:`pipeline.structure`); it passes when
+    the specimen was compacted both ways (both strains positive): the ratio is reported,
+    not judged.
 inertial number (biaxial shear)
     ``I = eps_dot d50 sqrt(rho t / p)`` from the measured axial strain rate of the shear
     stage (linear fit of eps_a against time) and the grains' mass-median diameter; a
@@ -460,6 +466,27 @@ def _state_groups(path: str, series: pd.DataFrame | None = None) -> list[tuple[s
     return out
 
 
+def strain_ratio(series: pd.DataFrame, label: str = "") -> Check:
+    """eps_x / eps_y of a compaction from its first and last records (see the module)."""
+    from pipeline.structure import compaction_strains, specimen_width
+
+    first = series.iloc[0].to_dict()
+    last = series.iloc[-1].to_dict()
+    strains = compaction_strains(
+        specimen_width(first),
+        first["wall_top_position"] - first["wall_bottom_position"],
+        specimen_width(last),
+        last["wall_top_position"] - last["wall_bottom_position"],
+    )
+    return Check(
+        "strain ratio eps_x/eps_y",
+        bool(strains["strain_x"] > 0.0 and strains["strain_y"] > 0.0),
+        strains["strain_ratio"],
+        float("nan"),
+        f"{label}: eps_x = {strains['strain_x']:.4g}, eps_y = {strains['strain_y']:.4g}",
+    )
+
+
 def _scene(attrs: dict) -> dict:
     return attrs.get("scene") or {}
 
@@ -490,6 +517,10 @@ def compaction_checks(path: str, tolerance: float = TOLERANCE) -> list[Check]:
         for c in balance:
             c.detail += f"; stage stopped by {stages[-1].get('stop')}"
         checks += balance
+    if membrane_stages and len(series):
+        walls = scene_stages[-1].get("walls", {}).get("bottom", {}).get("mode", "force")
+        model = "pressure walls" if walls == "pressure" else "servo walls"
+        checks.append(strain_ratio(series, f"whole run, {model}"))
     for c in checks:
         c.store = str(path)
     return checks

@@ -122,8 +122,8 @@ def structure_columns(ref: RunRef, snapshot_displacement: float) -> dict:
             )
             values["fabric_xx"] = float(fabric[0, 0])
             values["fabric_yy"] = float(fabric[1, 1])
-            values["fabric_anisotropy"], values["fabric_angle_deg"] = (
-                structure.fabric_anisotropy(fabric)
+            values["fabric_anisotropy"], values["fabric_angle_deg"] = structure.fabric_anisotropy(
+                fabric
             )
             layers = structure.layer_area_fractions(
                 x, y, radius, kind, walls, active, 2.0 * d50, 4.0 * d50

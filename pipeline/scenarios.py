@@ -127,11 +127,12 @@ def membrane_stage(config: dict, settings: dict, wall_model: str | None = None) 
     """Stage ``membrane``: membranes on, pressure ramp ``0 -> p`` in ``ramp_time``, hold to rest;
     the top and bottom walls by ``wall_model`` (:func:`loaded_wall`)."""
     ramp = _f(settings["ramp_time"])
+    wall = loaded_wall(config, wall_model)
     return {
         "name": "membrane",
         "membranes": True,
         "pressure": {"time": [0.0, ramp], "value": [0.0, _f(settings["pressure"])]},
-        "walls": {"bottom": loaded_wall(config, wall_model), "top": loaded_wall(config, wall_model)},
+        "walls": {"bottom": wall, "top": dict(wall)},
         "stop": _rest_stop(settings["hold"], after=ramp),
     }
 

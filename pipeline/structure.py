@@ -162,9 +162,7 @@ def layer_area_fractions(
     return out[0], out[1]
 
 
-def area_fraction_cv(
-    x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8
-) -> float:
+def area_fraction_cv(x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8) -> float:
     """Coefficient of variation (std / mean, ddof 0) of the local area fraction over an
     ``nx x ny`` grid of the enclosed region (cells without grains left out)."""
     x = np.asarray(x, float)

@@ -194,6 +194,7 @@ FIGURES = {
     "biaxial_friction_angle.png": ("Biaxial", "biaxial_friction_angle"),
     "biaxial_results_table.html": ("Biaxial", "biaxial_results_table"),
     "compaction_results_table.html": ("Compaction", "compaction_results_table"),
+    "compaction_density_profiles.png": ("Compaction", "compaction_density_profiles"),
 }
 
 

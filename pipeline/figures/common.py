@@ -27,13 +27,16 @@ WALL_COLOUR = "0.2"
 
 
 def case_label(scenario: str, case: str, speed: float | None = None) -> str:
-    """Legend label of a run: scenario name and its wall speed (m/s) where it has one."""
+    """Legend label of a run: scenario name and its wall speed (m/s) where it has one, and
+    the wall model of a compared case (``p5000_servo``: ", servo walls")."""
     name = SCENARIO_NAMES.get(scenario, scenario)
+    case, _, model = case.partition("_")
+    extra = f", {model} walls" if model else ""
     if speed is not None and np.isfinite(speed):
-        return f"{name}, v = {speed:g} m/s"
+        return f"{name}, v = {speed:g} m/s{extra}"
     if case.startswith("p"):
-        return f"{name}, p = {float(case[1:]):g} N/m"
-    return name
+        return f"{name}, p = {float(case[1:]):g} N/m{extra}"
+    return name + extra
 
 
 def speed_label(speed: float) -> str:

@@ -4,7 +4,8 @@
 tables ``compaction_series``, ``compaction_summary``, ``biaxial_series``, ``biaxial_summary``;
 run stores ``walls_<case>``, ``membrane``, ``combined`` (of ``figures.seed``); outputs keyed
 ``fig05`` ... ``fig13``, ``biaxial_stress_ratio``, ``biaxial_volumetric_strain``,
-``biaxial_friction_angle``, ``biaxial_results_table``, ``compaction_results_table``.
+``biaxial_friction_angle``, ``biaxial_results_table``, ``compaction_results_table``,
+``compaction_density_profiles`` (table ``density_profiles``).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import pandas as pd
 
 from pipeline.figures import biaxial as bfig
 from pipeline.figures import compaction as cfig
+from pipeline.figures import structure as sfig
 from pipeline.figures.common import SCENARIO_NAMES, save, speed_label, write_html_table
 from pipeline.stores import find_snapshot, read_group, read_series
 
@@ -137,6 +139,11 @@ def draw_all(inputs: dict, outputs: dict, params: dict) -> None:
         cfig.compaction_table(_read_csv(inputs["compaction_summary"])),
         outputs["compaction_results_table"],
         "Compaction results (mean ± std over seeds)",
+    )
+    save(
+        sfig.density_profiles(_read_csv(inputs["density_profiles"]), u_net),
+        outputs["compaction_density_profiles"],
+        dpi,
     )
 
 

@@ -92,13 +92,51 @@ def test_unknown_speed_or_scenario_is_an_error(study_config):
 
 def test_cases_and_paths(study_config):
     cases = targets.compaction_cases(study_config)
-    assert [c.case for c in cases] == ["v0.5", "v0.2", "v0.05", "v0.01", "p5000", "v0.01"]
+    assert [c.case for c in cases] == [
+        "v0.5",
+        "v0.2",
+        "v0.05",
+        "v0.01",
+        "p5000",
+        "p5000_servo",
+        "v0.01",
+        "v0.01_servo",
+    ]
     assert targets.compaction_path(study_config, "walls", "v0.01", 0) == (
         "results/compaction/walls/v0.01/seed0.zarr"
     )
-    assert len(targets.compaction_stores(study_config)) == 6 * 3
-    assert len(targets.biaxial_stores(study_config)) == 6 * 3
+    # the compared wall model (servo) runs on seed 0 only: two runs more than 6 cases x 3
+    assert len(targets.compaction_stores(study_config)) == 6 * 3 + 2
+    assert len(targets.biaxial_stores(study_config)) == 6 * 3 + 2
+    assert "results/compaction/membrane/p5000_servo/seed0.zarr" in targets.compaction_stores(
+        study_config
+    )
     assert targets.find_case(study_config, "walls", "v0.2").speed == 0.2
+    assert targets.find_case(study_config, "combined", "v0.01_servo").wall_model == "servo"
+
+
+def test_wall_model_sets_the_membrane_stage_walls(study_config):
+    """Default (pressure): rigid walls under p L; the compared servo case: the force servo;
+    without the config block: the servo (the study before the block existed)."""
+    for scenario, speed in (("membrane", None), ("combined", 0.01)):
+        pressure = scenarios.compaction_scene(
+            study_config, scenario, speed, 0, "s.zarr", "pressure"
+        )
+        servo = scenarios.compaction_scene(study_config, scenario, speed, 0, "s.zarr", "servo")
+        assert pressure["stages"][-1]["walls"]["bottom"] == {"mode": "pressure"}
+        assert pressure["stages"][-1]["walls"]["top"] == {"mode": "pressure"}
+        assert servo["stages"][-1]["walls"]["bottom"]["mode"] == "force"
+        _validate(pressure)
+    config = dict(study_config, scenarios=dict(study_config["scenarios"]))
+    del config["scenarios"]["wall_model"]
+    assert [c.wall_model for c in targets.compaction_cases(config, "membrane")] == ["servo"]
+    with pytest.raises(ValueError, match="unknown wall model"):
+        scenarios.compaction_scene(study_config, "membrane", None, 0, "s.zarr", "rubber")
+
+
+def test_records_by_displacement_reach_the_scene(study_config):
+    scene = scenarios.compaction_scene(study_config, "walls", 0.5, 0, "s.zarr")
+    assert scene["record"]["every_displacement"] == 1.0e-5
 
 
 def _compacted(tmp_path, config, scenario):
