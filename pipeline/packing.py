@@ -109,8 +109,9 @@ def structure_columns(ref: RunRef, snapshot_displacement: float) -> dict:
         group = states.get(state)
         if group is not None:
             x, y, radius, kind, walls, active = _geometry(group)
+            areas = structure.voronoi_cell_areas(x, y, kind, walls, active)
             values["area_fraction_cv"] = structure.area_fraction_cv(
-                x, y, radius, kind, walls, active, *GRID
+                x, y, radius, kind, walls, active, *GRID, areas=areas
             )
             fabric = structure.fabric_tensor(
                 x,
@@ -126,7 +127,7 @@ def structure_columns(ref: RunRef, snapshot_displacement: float) -> dict:
                 fabric
             )
             layers = structure.layer_area_fractions(
-                x, y, radius, kind, walls, active, 2.0 * d50, 4.0 * d50
+                x, y, radius, kind, walls, active, 2.0 * d50, 4.0 * d50, areas=areas
             )
             values["boundary_area_fraction"], values["interior_area_fraction"] = layers
         row.update({f"{k}_{state}": v for k, v in values.items()})

@@ -114,16 +114,17 @@ def _enclosed_box(x, kind, walls, walls_active, radius):
 
 
 def density_profile(
-    x, y, radius, kind, walls, walls_active, bin_width: float
+    x, y, radius, kind, walls, walls_active, bin_width: float, areas=None
 ) -> dict[str, np.ndarray]:
     """Local area fraction against the distance from the nearest boundary.
 
     Returns arrays ``distance_lo``, ``distance_hi`` [m] (bins of ``bin_width`` from 0),
     ``area_fraction`` (NaN for an empty bin) and ``grains`` (grains in the bin with a closed
-    cell)."""
+    cell). ``areas``: the cells of :func:`voronoi_cell_areas`, if already computed."""
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     distance = boundary_distance(x, y, radius, kind, walls, walls_active)
     ok = (kind == 0) & np.isfinite(areas)
     edges = np.arange(0.0, float(np.max(distance[ok])) + bin_width, bin_width)
@@ -145,14 +146,16 @@ def density_profile(
 
 
 def layer_area_fractions(
-    x, y, radius, kind, walls, walls_active, boundary_width: float, interior_from: float
+    x, y, radius, kind, walls, walls_active, boundary_width: float, interior_from: float, areas=None
 ) -> tuple[float, float]:
     """(local area fraction of the grains whose centres lie within ``boundary_width`` [m] of
     the nearest boundary, that of the grains farther than ``interior_from`` [m]): the
-    boundary layer against the interior; NaN for an empty set."""
+    boundary layer against the interior; NaN for an empty set. ``areas`` as for
+    :func:`density_profile`."""
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     distance = boundary_distance(x, y, radius, kind, walls, walls_active)
     ok = (kind == 0) & np.isfinite(areas)
     out = []
@@ -162,14 +165,18 @@ def layer_area_fractions(
     return out[0], out[1]
 
 
-def area_fraction_cv(x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8) -> float:
+def area_fraction_cv(
+    x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8, areas=None
+) -> float:
     """Coefficient of variation (std / mean, ddof 0) of the local area fraction over an
-    ``nx x ny`` grid of the enclosed region (cells without grains left out)."""
+    ``nx x ny`` grid of the enclosed region (cells without grains left out); ``areas`` as
+    for :func:`density_profile`."""
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     left, right, bottom, top = _enclosed_box(x, kind, walls, walls_active, radius)
     ok = (kind == 0) & np.isfinite(areas)
     ix = np.clip(((x[ok] - left) / (right - left) * nx).astype(int), 0, nx - 1)

@@ -7,20 +7,22 @@ import seaborn as sns
 
 from pipeline.figures.common import case_label, new_figure, no_data
 
+MIN_GRAINS = 10
 STATES = {"u": "at the network displacement u", "final": "at the end of the run"}
 
 
 def density_profiles(profiles: pd.DataFrame, network_displacement: float):
     """Local area fraction against the distance from the nearest wall or membrane (in d50),
     one panel per state (u, end), one colour per run case; lines are the mean over seeds,
-    bands their standard deviation."""
+    bands their standard deviation. Bins with fewer than ``MIN_GRAINS`` grains (the centre
+    of a small specimen) are left out of the figure, not of the table."""
     fig = new_figure(11.0, 4.4)
     axes = fig.subplots(1, 2, sharey=True)
     if profiles.empty:
         for ax in axes:
             no_data(ax, "no density profiles")
         return fig
-    d = profiles.copy()
+    d = profiles[profiles["grains"] >= MIN_GRAINS].copy()
     d["run"] = [
         case_label(s, c, v) for s, c, v in zip(d["scenario"], d["case"], d["speed"], strict=True)
     ]
