@@ -179,3 +179,55 @@ def test_membranes_and_pressure_walls_balance_energy(dem):
     record = sim.measure()
     assert sim.accumulators[0] > 0.0
     assert abs(record["energy_residual"]) < 1e-2
+
+
+def _empty_box(dem, walls):
+    """Membranes on the sides of a 1.7 cm x 3.4 cm box holding one small grain in its middle,
+    an isotropic pressure of 5000 N/m from the start: an empty box under an isotropic load."""
+    stage = {
+        "name": "membrane",
+        "membranes": True,
+        "pressure": {"time": [0.0], "value": [5000.0]},
+        "walls": walls,
+        "stop": {"time": 1.0e-3},
+    }
+    box = {"left": 0.0, "right": 0.017, "bottom": 0.0, "top": 0.034}
+    return dem.scene(
+        dem.disks([0.0085], [0.017], [5.0e-4]), 2.0e-6, box=box, stages=[stage], membrane=membrane()
+    )
+
+
+def _side_travel(sim):
+    """(mean inward travel of the two membranes' middle particles, of the two walls), m."""
+    (a, b), (c, d) = sim.chains
+    middle_left = sim.particles.position[(a + b) // 2, 0]
+    middle_right = sim.particles.position[(c + d) // 2, 0]
+    r_m = membrane()["radius"]
+    sides = 0.5 * ((middle_left - (0.0 - r_m)) + ((0.017 + r_m) - middle_right))
+    return sides, 0.5 * (sim.displacement("bottom") + sim.displacement("top"))
+
+
+def test_an_isotropic_load_moves_pressure_walls_like_the_membranes(dem):
+    """The default wall mass gives the walls the membranes' inertia per length: in an empty
+    box an isotropic p moves all four sides alike at first, the walls slower by the chain
+    ends that ride on them (M_w / (M_w + 2 m_m)) and by the chains, shortened by the walls,
+    pushing back along their length (a few per cent after 0.12 ms, growing: the corners of
+    the membrane model); the servo, whose speed is bounded (0.05 m/s), lags far behind."""
+    pressure = _empty_box(dem, {"bottom": {"mode": "pressure"}, "top": {"mode": "pressure"}})
+    sim = Simulation(pressure)
+    sim.start()
+    sim.advance(60)
+    sides, walls = _side_travel(sim)
+    t = 60 * sim.dt
+    mem = membrane()
+    particle = mem["density"] * math.pi * mem["radius"] ** 2
+    assert sides == pytest.approx(0.5 * 5000.0 * mem["spacing"] / particle * t**2, rel=0.01)
+    wall_mass = sim.walls.mass[2]
+    assert walls == pytest.approx(sides * wall_mass / (wall_mass + 2 * particle), rel=0.05)
+
+    servo = _empty_box(dem, {"bottom": {"mode": "force"}, "top": {"mode": "force"}})
+    sim = Simulation(servo)
+    sim.start()
+    sim.advance(300)
+    sides, walls = _side_travel(sim)
+    assert walls <= 0.05 * 300 * sim.dt * (1 + 1e-9) < 0.2 * sides
