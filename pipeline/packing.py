@@ -39,10 +39,19 @@ def _states(ref: RunRef, snapshot_displacement: float) -> dict[str, dict]:
     return states
 
 
-def _geometry(group: dict) -> tuple:
+def _geometry(group: dict, series: pd.DataFrame) -> tuple:
+    """(x, y, radius, kind, wall lines, walls active) of a state: the walls from the group's
+    attrs, or from the series record at its step (a membrane's NaN: inactive)."""
     attrs = group["attrs"]
     kind = group.get("kind", np.zeros(len(group["x"]), dtype=int))
-    return group["x"], group["y"], group["radius"], kind, attrs["walls"], attrs["walls_active"]
+    walls, active = attrs.get("walls"), attrs.get("walls_active")
+    if walls is None or active is None:
+        rows = series[series["step"] <= attrs.get("step", np.inf)] if "step" in series else series
+        row = (rows if len(rows) else series).iloc[-1]
+        walls = [float(row.get(f"wall_{side}_position", np.nan)) for side in structure.SIDES]
+        active = [int(np.isfinite(w)) for w in walls]
+        walls = [w if np.isfinite(w) else 0.0 for w in walls]
+    return group["x"], group["y"], group["radius"], kind, walls, active
 
 
 def _strain_columns(series: pd.DataFrame, scene: dict | None) -> dict:
@@ -108,8 +117,8 @@ def structure_columns(ref: RunRef, snapshot_displacement: float) -> dict:
         values = dict.fromkeys(names, np.nan)
         group = states.get(state)
         if group is not None:
-            x, y, radius, kind, walls, active = _geometry(group)
-            areas = structure.voronoi_cell_areas(x, y, kind, walls, active)
+            x, y, radius, kind, walls, active = _geometry(group, series)
+            areas = structure.voronoi_cell_areas(x, y, kind, walls, active, _reach(radius, kind))
             values["area_fraction_cv"] = structure.area_fraction_cv(
                 x, y, radius, kind, walls, active, *GRID, areas=areas
             )
@@ -134,6 +143,12 @@ def structure_columns(ref: RunRef, snapshot_displacement: float) -> dict:
     return row
 
 
+def _reach(radius, kind) -> float:
+    """How close to a wall a grain is mirrored across it for the Voronoi cells, m: ten
+    median grain radii (a few grain layers close every cell along the wall)."""
+    return 10.0 * float(np.median(np.asarray(radius)[np.asarray(kind) == 0]))
+
+
 def _d50(group: dict) -> float:
     kind = group.get("kind", np.zeros(len(group["x"]), dtype=int))
     return mass_median_diameter(np.asarray(group["radius"])[np.asarray(kind) == 0])
@@ -145,11 +160,16 @@ def density_profile_frame(ref: RunRef, snapshot_displacement: float) -> pd.DataF
     in d50), ``area_fraction`` (local, Voronoi), ``grains``; with scenario, case, speed,
     seed and wall model."""
     scene = read_attrs(ref.path).get("scene")
+    series = read_series(ref.path)
     states = _states(ref, snapshot_displacement)
     d50 = _d50(states["final"])
     frames = []
     for state, group in states.items():
-        profile = structure.density_profile(*_geometry(group), BIN_D50 * d50)
+        x, y, radius, kind, walls, active = _geometry(group, series)
+        areas = structure.voronoi_cell_areas(x, y, kind, walls, active, _reach(radius, kind))
+        profile = structure.density_profile(
+            x, y, radius, kind, walls, active, BIN_D50 * d50, areas=areas
+        )
         frame = pd.DataFrame(
             {
                 "state": state,

@@ -85,14 +85,18 @@ def read_attrs(path: str) -> dict:
 
 def find_snapshot(path: str, displacement: float, rtol: float = 1e-6) -> str | None:
     """Group path of the first snapshot taken at wall displacement ``displacement`` (m), or
-    None when the run never reached it."""
+    None when the run never reached it. A wall the solver cannot schedule exactly (a servo or
+    pressure wall) passes the mark between two records: its snapshot is the one labelled
+    with the mark (``displacement=<u>``)."""
     root = open_store(path)
     if "snapshots" not in root:
         return None
     found = []
+    label = f"displacement={float(displacement)!r}"
     for name, g in root["snapshots"].groups():
         d = g.attrs.get("displacement")
-        if d is not None and np.isclose(float(d), displacement, rtol=rtol, atol=1e-12):
+        exact = d is not None and np.isclose(float(d), displacement, rtol=rtol, atol=1e-12)
+        if exact or g.attrs.get("label") == label:
             found.append((float(g.attrs.get("step", 0)), name))
     if not found:
         return None

@@ -44,30 +44,53 @@ def voronoi_cell_areas(
     kind: np.ndarray,
     walls: list[float],
     walls_active: list[int],
+    reach: float = np.inf,
 ) -> np.ndarray:
     """Area [m^2] of each grain's (``kind == 0``) Voronoi cell, bounded by the active walls
     (lines ``walls`` = left, right, bottom, top, m) and the membrane particles (``kind == 1``);
-    NaN for the membrane particles and for a grain whose cell is not closed."""
-    from scipy.spatial import ConvexHull, Voronoi
+    NaN for the membrane particles and for a grain whose cell is not closed. ``reach`` [m]:
+    only the grains this close to a wall are mirrored across it (every grain by default; a
+    few grain diameters close the cells along the wall and save time on large packings)."""
+    from scipy.spatial import Voronoi
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     kind = np.asarray(kind)
     grains = np.nonzero(kind == 0)[0]
     points = [np.column_stack([x, y])]
+    # the images of the grains near a wall close the cells along it (qhull's time grows
+    # with the points)
     for w in range(4):
         if not walls_active[w]:
             continue
-        image = np.column_stack([x[grains], y[grains]])
+        xy = np.column_stack([x[grains], y[grains]])
+        near = _INWARD[w] * (xy[:, _AXIS[w]] - walls[w]) < reach
+        image = xy[near]
         image[:, _AXIS[w]] = 2.0 * walls[w] - image[:, _AXIS[w]]
         points.append(image)
     vor = Voronoi(np.concatenate(points))
+    # the closed cells of the grains, their vertices flattened with the owner's index
+    regions = [vor.regions[vor.point_region[i]] for i in grains]
+    closed = np.array([bool(reg) and -1 not in reg for reg in regions], dtype=bool)
+    owners = grains[closed]
+    sizes = np.array([len(reg) for reg, ok in zip(regions, closed, strict=True) if ok])
     areas = np.full(x.shape[0], np.nan)
-    for i in grains:
-        region = vor.regions[vor.point_region[i]]
-        if not region or -1 in region:
-            continue
-        areas[i] = ConvexHull(vor.vertices[region]).volume  # a Voronoi cell is convex
+    if owners.size == 0:
+        return areas
+    vertex = np.concatenate([reg for reg, ok in zip(regions, closed, strict=True) if ok])
+    owner = np.repeat(np.arange(owners.size), sizes)
+    vx, vy = vor.vertices[vertex, 0], vor.vertices[vertex, 1]
+    # a Voronoi cell is convex: its vertices in order of their angle about its centroid,
+    # then the shoelace formula cell by cell
+    cx = np.bincount(owner, weights=vx) / sizes
+    cy = np.bincount(owner, weights=vy) / sizes
+    order = np.lexsort((np.arctan2(vy - cy[owner], vx - cx[owner]), owner))
+    vx, vy = vx[order] - cx[owner], vy[order] - cy[owner]
+    start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    following = np.arange(vx.size) + 1
+    following[start + sizes - 1] = start  # each cell's last vertex closes on its first
+    cross = vx * vy[following] - vx[following] * vy
+    areas[owners] = 0.5 * np.abs(np.bincount(owner, weights=cross))
     return areas
 
 

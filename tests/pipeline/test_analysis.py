@@ -17,15 +17,18 @@ from pipeline.figures import study
 
 @pytest.fixture(scope="module")
 def stores(tmp_path_factory):
-    """Synthetic compaction and biaxial stores for every case of the study config, 2 seeds."""
+    """Synthetic compaction and biaxial stores for every case of the study config, 2 seeds
+    (the compared wall model's cases on seed 0 only)."""
     config = load_config("config.yaml")
     config["seeds"] = [0, 1]
     root = tmp_path_factory.mktemp("results")
     config["results_dir"] = str(root)
     comp, biax = [], []
     for c in targets.compaction_cases(config):
-        for seed in config["seeds"]:
-            scene = scenarios.compaction_scene(config, c.scenario, c.speed, seed, "s.zarr")
+        for seed in targets.case_seeds(config, c):
+            scene = scenarios.compaction_scene(
+                config, c.scenario, c.speed, seed, "s.zarr", c.wall_model
+            )
             path = targets.compaction_path(config, c.scenario, c.case, seed)
             synthetic.compaction_store(path, scene)
             comp.append(path)
@@ -56,7 +59,7 @@ def test_tables(stores):
     config, comp, biax = stores
     tables = agg.aggregate(comp, biax, threads=2, snapshot_displacement=1e-3)
     runs = tables["compaction_runs"]
-    assert len(runs) == len(comp) == 12
+    assert len(runs) == len(comp) == 6 * 2 + 2
     walls = runs[runs["scenario"] == "walls"]
     assert sorted(walls["speed"].unique()) == [0.01, 0.05, 0.2, 0.5]
     # synthetic force: F = 1e9 (u - 1 mm)^2 while the walls move
@@ -69,13 +72,39 @@ def test_tables(stores):
     assert (runs["network_F_max_N"].dropna() > 0).all()
     assert runs["wall_clock_s"].eq(1.5).all()
     summary = tables["compaction_summary"]
-    assert len(summary) == 6
-    assert summary["n_seeds"].eq(2).all()
+    assert len(summary) == 8
+    compared = summary["case"].str.endswith("_servo")
+    assert summary["n_seeds"][~compared].eq(2).all() and summary["n_seeds"][compared].eq(1).all()
+    model = runs["wall_model"]
+    assert (
+        model[runs["case"].isin(["p5000", "v0.01"]) & (runs["scenario"] != "walls")]
+        .eq("pressure")
+        .all()
+    )
+    assert model[runs["case"].str.endswith("_servo")].eq("servo").all()
+    assert model[runs["scenario"] == "walls"].isna().all()
+    for column in (
+        "strain_x_final",
+        "strain_y_final",
+        "strain_ratio_final",
+        "membrane_stage_strain_ratio",
+        "area_fraction_cv_final",
+        "fabric_anisotropy_final",
+        "boundary_area_fraction_final",
+        "interior_area_fraction_final",
+    ):
+        assert f"{column}_mean" in summary, column
+    assert runs["area_fraction_cv_final"].notna().all()
+    assert (runs["fabric_anisotropy_final"].dropna() >= 0).all()
+    profiles = tables["density_profiles"]
+    assert set(profiles["state"]) <= {"u", "final"} and "final" in set(profiles["state"])
+    assert len(profiles.groupby(["scenario", "case", "seed"])) == len(comp)
+    assert profiles["area_fraction"].dropna().between(0.0, 1.0).all()
     assert "area_fraction_final_mean" in summary and "area_fraction_final_std" in summary
     series = tables["compaction_series"]
     assert {"scenario", "case", "speed", "seed", "wall_bottom_force", "time"} <= set(series)
     assert len(tables["biaxial_runs"]) == len(biax)
-    assert len(tables["biaxial_summary"]) == 6
+    assert len(tables["biaxial_summary"]) == 8
 
 
 def test_biaxial_analysis_recovers_the_analytic_curve(stores):
