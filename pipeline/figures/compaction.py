@@ -179,6 +179,9 @@ def compaction_table(summary: pd.DataFrame) -> pd.DataFrame:
         "F_bottom_u1.0mm_N": ("F at u = 1 mm (N)", "{:.3g}"),
         "wall_bottom_force_final_N": ("final bottom force (N)", "{:.3g}"),
         "membrane_straightness_m": ("membrane straightness (mm)", "{:.3g}"),
+        "strain_ratio_final": ("ε_x/ε_y", "{:.3g}"),
+        "area_fraction_cv_final": ("CV of local area fraction", "{:.3f}"),
+        "fabric_anisotropy_final": ("fabric anisotropy", "{:.3f}"),
         "energy_residual_final": ("energy residual", "{:.2e}"),
         "wall_clock_s": ("wall clock (s)", "{:.0f}"),
     }

@@ -48,10 +48,12 @@ def biaxial(quick):
     and scenario 2, as the workflow builds them, with snapshots every 2 ms added."""
     out = {}
     for scenario in SCENARIOS:
-        (case,) = [c for c in targets.biaxial_cases(quick) if c.scenario == scenario]
+        (case,) = [
+            c for c in targets.biaxial_cases(quick) if c.scenario == scenario and not c.compared
+        ]
         compacted = targets.compaction_path(quick, scenario, case.case, 0)
         scene = scenarios.compaction_scene(
-            quick, scenario, case.speed, 0, targets.specimen_path(quick, 0)
+            quick, scenario, case.speed, 0, targets.specimen_path(quick, 0), case.wall_model
         )
         run_scene(scene, compacted, resume=False, progress="none")
         scene = scenarios.biaxial_scene(quick, scenario, compacted)

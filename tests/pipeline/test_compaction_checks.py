@@ -40,7 +40,12 @@ def quick(tmp_path_factory):
 
 def _run(config, case, seed=0, path=None):
     scene = scenarios.compaction_scene(
-        config, case.scenario, case.speed, seed, targets.specimen_path(config, seed)
+        config,
+        case.scenario,
+        case.speed,
+        seed,
+        targets.specimen_path(config, seed),
+        case.wall_model,
     )
     out = path or targets.compaction_path(config, case.scenario, case.case, seed)
     run_scene(scene, out, resume=False, progress="none")
@@ -83,24 +88,26 @@ def _balance(path):
 
 @pytest.mark.parametrize("scenario", ["membrane", "combined"])
 def test_membrane_stage_of_the_quick_config_ends_in_equilibrium(stores, scenario):
-    """Scenarios 2 and 3 as the quick config runs them: at the end of the membrane stage the
-    bottom and top walls carry p L (2 %) and each chain's pressure balances the grains' contact
-    forces on it (2 %).
+    """Scenarios 2 and 3 as the quick config runs them, with either wall model: at the end of
+    the membrane stage the bottom and top walls carry p L (2 %) and each chain's pressure
+    balances the grains' contact forces on it (2 %).
 
     Fails at the time of writing (reported): the stage ends on its max_time (0.05 s after
     the ramp), with the walls 2.5-6 % off p L. Two causes: the hold is short against the
     wall servo's time (1e-3 s), and the walls drift (next test). The membranes balance within
     0.5 %.
     """
-    ((key, path),) = [(k, p) for k, p in stores.items() if k[0] == scenario]
-    results = _balance(path)
-    assert set(results) == {
-        "wall_balance_bottom",
-        "wall_balance_top",
-        "membrane_balance_left",
-        "membrane_balance_right",
-    }
-    assert not _failed(results.values()), _failed(results.values())
+    runs = [(k, p) for k, p in stores.items() if k[0] == scenario]
+    assert len(runs) == 2  # both wall models: pressure (the default) and the servo
+    for key, path in runs:
+        results = _balance(path)
+        assert set(results) == {
+            "wall_balance_bottom",
+            "wall_balance_top",
+            "membrane_balance_left",
+            "membrane_balance_right",
+        }
+        assert not _failed(results.values()), (key, _failed(results.values()))
 
 
 def test_membrane_stage_at_rest_is_in_equilibrium(quick, tmp_path):
@@ -120,7 +127,7 @@ def test_membrane_stage_at_rest_is_in_equilibrium(quick, tmp_path):
     """
     config = copy.deepcopy(quick)
     config["scenarios"]["membrane"]["hold"]["max_time"] = 0.25
-    (case,) = targets.compaction_cases(config, "membrane")
+    (case,) = [c for c in targets.compaction_cases(config, "membrane") if c.wall_model == "servo"]
     path = _run(config, case, path=str(tmp_path / "membrane.zarr"))
     (stage,) = read_attrs(path)["stages"]
     assert stage["stop"] == "kinetic_energy", stage
@@ -279,7 +286,9 @@ def test_run_checks_survives_stores_it_cannot_check(quick, tmp_path):
     config["results_dir"] = str(tmp_path)
     paths = []
     for case in targets.compaction_cases(config):
-        scene = scenarios.compaction_scene(config, case.scenario, case.speed, 0, "s.zarr")
+        scene = scenarios.compaction_scene(
+            config, case.scenario, case.speed, 0, "s.zarr", case.wall_model
+        )
         path = targets.compaction_path(config, case.scenario, case.case, 0)
         (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
         synthetic.fake_run_scene(scene, path)
@@ -288,3 +297,39 @@ def test_run_checks_survives_stores_it_cannot_check(quick, tmp_path):
     assert len(table) > 0
     assert set(table["store"]) >= set(paths) - {""}
     assert isinstance(checks.format_checks(table), str)
+
+
+def test_strain_ratio_is_reported_for_every_membrane_run(stores):
+    """Every run with membranes gets a strain-ratio check; in scenario 2 the pressure walls
+    (the membranes' inertia per length) compact more isotropically than the servo, whose
+    speed bound holds the top and bottom walls back (docs/solver.md)."""
+    ratios = {}
+    for key, path in stores.items():
+        found = [c for c in checks.compaction_checks(path) if c.name.startswith("strain ratio")]
+        if key[0] == "walls":
+            assert not found
+            continue
+        (check,) = found
+        assert check.passed and np.isfinite(check.value), check.detail
+        ratios[key] = check.value
+    assert len(ratios) == 4
+    pressure, servo = ratios[("membrane", "p5000")], ratios[("membrane", "p5000_servo")]
+    assert abs(np.log(pressure)) < abs(np.log(servo))
+
+
+def test_strain_ratio_on_known_series():
+    series = pd.DataFrame(
+        {
+            "wall_left_position": [np.nan, np.nan],
+            "wall_right_position": [np.nan, np.nan],
+            "membrane_left_x": [0.0, 0.002],
+            "membrane_right_x": [0.05, 0.048],
+            "wall_bottom_position": [0.0, 0.001],
+            "wall_top_position": [0.1, 0.099],
+        }
+    )
+    check = checks.strain_ratio(series, "test")
+    assert check.value == pytest.approx(0.08 / 0.02)
+    assert check.passed
+    series.loc[1, "wall_top_position"] = 0.101  # the height grew: not compacted both ways
+    assert not checks.strain_ratio(series, "test").passed
