@@ -48,6 +48,8 @@ from .store import RunStore
 SIDES = ("left", "right", "bottom", "top")
 MODES = {"fixed": FIXED, "velocity": VELOCITY, "force": FORCE, "pressure": PRESSURE}
 INWARD = np.array([1.0, -1.0, 1.0, -1.0])
+# the pressure walls' state (absent from checkpoints written before them)
+NEW_WALL_FIELDS = ("mass", "damping", "rigid_velocity", "rigid_acceleration")
 
 
 class UnstableRunError(RuntimeError):
@@ -727,7 +729,13 @@ class Simulation:
 
     def restore(self, arrays, attrs):
         def build(cls, name):
-            return cls(*[np.array(arrays[f"{name}.{f}"]) for f in cls._fields])
+            return cls(*[field(name, f) for f in cls._fields])
+
+        def field(name, f):
+            key = f"{name}.{f}"
+            if key not in arrays and name == "walls" and f in NEW_WALL_FIELDS:
+                return np.zeros(4)  # a checkpoint from before pressure walls: none of them
+            return np.array(arrays[key])
 
         self.particles = build(Particles, "particles")
         self.neighbours = build(Neighbours, "neighbours")
