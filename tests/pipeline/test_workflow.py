@@ -36,7 +36,9 @@ def test_dry_run_plans_the_whole_study(tmp_path):
     config = load_config("config.yaml")
     config["results_dir"] = str(tmp_path / "results")
     n_seeds = len(config["seeds"])
-    n_cases = len(targets.compaction_cases(config))
+    # the compared wall model (servo) runs on its compare seeds only
+    n_runs = sum(len(targets.case_seeds(config, c)) for c in targets.compaction_cases(config))
+    n_biaxial = sum(len(targets.case_seeds(config, c)) for c in targets.biaxial_cases(config))
     study = config["numerics_study"]
     n_accuracy_seeds = len(study["accuracy"]["macro"]["seeds"])
     numerics_jobs = {
@@ -51,8 +53,8 @@ def test_dry_run_plans_the_whole_study(tmp_path):
     }
     expected = {
         "specimen": n_seeds,
-        "compact": n_cases * n_seeds,
-        "biaxial_run": len(targets.biaxial_cases(config)) * n_seeds,
+        "compact": n_runs,
+        "biaxial_run": n_biaxial,
         "specimen_figures": 1,
         "aggregate": 1,
         "figures": 1,
@@ -77,11 +79,12 @@ def test_dry_run_plans_the_whole_study(tmp_path):
     "target, expected",
     [
         ("walls", {"specimen": 3, "compact": 12}),
-        ("membrane", {"specimen": 3, "compact": 3}),
-        ("combined", {"specimen": 3, "compact": 3}),
-        ("biaxial", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
-        ("aggregate", {"specimen": 3, "compact": 18, "biaxial_run": 18}),
-        ("figures", {"specimen": 3, "compact": 18, "biaxial_run": 18, "aggregate": 1}),
+        # 3 seeds of the default wall model, seed 0 of the servo
+        ("membrane", {"specimen": 3, "compact": 4}),
+        ("combined", {"specimen": 3, "compact": 4}),
+        ("biaxial", {"specimen": 3, "compact": 20, "biaxial_run": 20}),
+        ("aggregate", {"specimen": 3, "compact": 20, "biaxial_run": 20}),
+        ("figures", {"specimen": 3, "compact": 20, "biaxial_run": 20, "aggregate": 1}),
     ],
 )
 def test_named_targets(tmp_path, target, expected):
@@ -99,12 +102,12 @@ def test_single_store_target(tmp_path):
 
 def test_quick_config_dry_run(tmp_path):
     jobs = _jobs(_dry(tmp_path, configfile=ROOT / "config" / "quick.yaml"))
-    assert jobs["compact"] == 4 and jobs["biaxial_run"] == 3 and jobs["specimen"] == 1
+    assert jobs["compact"] == 6 and jobs["biaxial_run"] == 5 and jobs["specimen"] == 1
 
 
 def test_slurm_profile_parses(tmp_path):
     jobs = _jobs(_dry(tmp_path, "--profile", str(ROOT / "profiles" / "slurm")))
-    assert jobs["compact"] == 18
+    assert jobs["compact"] == 20
 
 
 def test_lint_finds_only_missing_conda_envs():
