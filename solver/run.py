@@ -637,6 +637,12 @@ class Simulation:
                 if ("displacement", u) not in self.snapshots_done:
                     if self.displacement(side) >= u - 1e-12:
                         due.append(("displacement", u))
+        if "axial_strain" in stop:  # snapshots at axial strains of the stage (docs/scene.md)
+            height = self.walls.position[3] - self.walls.position[2]
+            strain = (self.stage_height0 - height) / self.stage_height0
+            for e in self.scene["record"].get("snapshot_axial_strains", ()):
+                if ("axial_strain", e) not in self.snapshots_done and strain >= e - 1e-12:
+                    due.append(("axial_strain", e))
         return due
 
     # -- checkpoints --------------------------------------------------------------------

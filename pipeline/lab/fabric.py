@@ -1,0 +1,141 @@
+"""Contact fabric of a biaxial specimen (STUDY section 10).
+
+A snapshot's contact list (docs/store.md) gives pairs (i, j) with the normal force F_n; j < 0
+is a wall. Load-bearing contacts have F_n > 0. Rattlers are the grains with fewer than two
+load-bearing contacts, removed iteratively (removing one can make its neighbours rattlers);
+a grain's contacts with walls and membrane particles count towards those two, as they carry
+its load. Over the remaining grain-grain contacts, with unit normals n:
+
+- fabric tensor F_ij = <n_i n_j> (trace 1); principal values F_1 >= F_2;
+- anisotropy a = 2 (F_1 - F_2) and principal direction theta_a of F_1 (degrees from the x
+  axis, in [0, 180)): the normal density is E(theta) = (1 + a cos 2(theta - theta_a)) / (2 pi);
+- mechanical coordination number Z_m: the mean number of load-bearing contacts (walls and
+  membranes included) per non-rattler grain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def fabric_tensor(nx: np.ndarray, ny: np.ndarray) -> np.ndarray:
+    """F_ij = <n_i n_j> (2x2, trace 1) of unit normals (nx, ny); normals are normalised."""
+    nx = np.asarray(nx, dtype=float)
+    ny = np.asarray(ny, dtype=float)
+    if nx.size == 0:
+        raise ValueError("the fabric tensor needs at least one contact normal")
+    norm = np.hypot(nx, ny)
+    if np.any(norm == 0):
+        raise ValueError("a contact normal has zero length")
+    nx, ny = nx / norm, ny / norm
+    return np.array(
+        [[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]]
+    )
+
+
+def anisotropy(tensor: np.ndarray) -> tuple[float, float]:
+    """(a = 2 (F_1 - F_2), theta_a in degrees [0, 180) of the major principal direction)."""
+    tensor = np.asarray(tensor, dtype=float)
+    values, vectors = np.linalg.eigh(tensor)
+    major = vectors[:, 1]
+    theta = float(np.degrees(np.arctan2(major[1], major[0]))) % 180.0
+    return float(2.0 * (values[1] - values[0])), theta
+
+
+def load_bearing(
+    contact_i: np.ndarray,
+    contact_j: np.ndarray,
+    normal_force: np.ndarray,
+    kind: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mask of the grains (kind 0) that are not rattlers, and mask of the contacts that are
+    load-bearing grain-grain contacts between such grains.
+
+    ``contact_j < 0`` is a wall; ``kind`` 0 grain, 1 membrane particle.
+    """
+    ci = np.asarray(contact_i, dtype=np.int64)
+    cj = np.asarray(contact_j, dtype=np.int64)
+    fn = np.asarray(normal_force, dtype=float)
+    kind = np.asarray(kind)
+    n = kind.size
+    grain = kind == 0
+    loaded = fn > 0
+    j_wall = cj < 0
+    j_safe = np.where(j_wall, 0, cj)
+    i_grain = grain[ci]
+    j_grain = ~j_wall & grain[j_safe]
+    active = grain.copy()
+    while True:
+        # a contact counts while both its bodies are still in: a wall or membrane always is
+        i_in = active[ci] | ~i_grain
+        j_in = j_wall | active[j_safe] | ~j_grain
+        live = loaded & i_in & j_in
+        count = np.bincount(ci[live & i_grain], minlength=n)
+        count += np.bincount(j_safe[live & j_grain], minlength=n)
+        rattler = active & (count < 2)
+        if not rattler.any():
+            break
+        active &= ~rattler
+    pair = live & i_grain & j_grain & active[ci] & active[j_safe]
+    return active, pair
+
+
+def contact_fabric(snapshot: dict) -> dict:
+    """Fabric of one snapshot: ``a``, ``theta_a_deg``, ``F_xx``, ``F_yy``, ``F_xy``,
+    ``coordination_mechanical`` (Z_m), ``rattler_fraction`` (of the grains), ``n_contacts``
+    (load-bearing grain-grain contacts among non-rattlers), plus the contact normal angles
+    ``normal_angles`` (radians, [0, pi): a normal and its opposite are one direction).
+
+    ``snapshot``: arrays x, y, kind, contact_i, contact_j, contact_normal_force.
+    """
+    x = np.asarray(snapshot["x"], dtype=float)
+    y = np.asarray(snapshot["y"], dtype=float)
+    kind = np.asarray(snapshot.get("kind", np.zeros(x.size, dtype=int)))
+    ci = np.asarray(snapshot["contact_i"], dtype=np.int64)
+    cj = np.asarray(snapshot["contact_j"], dtype=np.int64)
+    fn = np.asarray(snapshot["contact_normal_force"], dtype=float)
+    active, pair = load_bearing(ci, cj, fn, kind)
+    grains = int(np.sum(kind == 0))
+    # every load-bearing contact of an active grain: two ends for a grain pair, one otherwise
+    loaded = fn > 0
+    j_wall = cj < 0
+    j_safe = np.where(j_wall, 0, cj)
+    i_end = loaded & active[ci] & (j_wall | active[j_safe] | (kind[j_safe] != 0))
+    j_end = loaded & ~j_wall & active[j_safe] & (active[ci] | (kind[ci] != 0))
+    ends = int(np.sum(i_end) + np.sum(j_end))
+    n_active = int(np.sum(active))
+    out = {
+        "coordination_mechanical": ends / n_active if n_active else float("nan"),
+        "rattler_fraction": 1.0 - n_active / grains if grains else float("nan"),
+        "n_contacts": int(np.sum(pair)),
+    }
+    if out["n_contacts"] == 0:
+        out.update(a=np.nan, theta_a_deg=np.nan, F_xx=np.nan, F_yy=np.nan, F_xy=np.nan)
+        out["normal_angles"] = np.zeros(0)
+        return out
+    nx = x[ci[pair]] - x[cj[pair]]
+    ny = y[ci[pair]] - y[cj[pair]]
+    tensor = fabric_tensor(nx, ny)
+    a, theta = anisotropy(tensor)
+    out.update(
+        a=a, theta_a_deg=theta, F_xx=tensor[0, 0], F_yy=tensor[1, 1], F_xy=tensor[0, 1]
+    )
+    out["normal_angles"] = np.arctan2(ny, nx) % np.pi
+    return out
+
+
+def rose(angles: np.ndarray, bins: int = 36) -> tuple[np.ndarray, np.ndarray]:
+    """(bin centres in radians over [0, 2 pi), density per radian integrating to 1) of contact
+    directions in [0, pi), each also counted at theta + pi (a normal has no sign)."""
+    if bins < 2 or bins % 2:
+        raise ValueError(f"rose bins = {bins}: must be an even integer >= 2")
+    theta = np.concatenate([angles % np.pi, angles % np.pi + np.pi])
+    counts, edges = np.histogram(theta, bins=bins, range=(0.0, 2.0 * np.pi))
+    width = edges[1] - edges[0]
+    density = counts / max(theta.size, 1) / width
+    return 0.5 * (edges[:-1] + edges[1:]), density
+
+
+def normal_density(theta: np.ndarray, a: float, theta_a_deg: float) -> np.ndarray:
+    """E(theta) = (1 + a cos 2(theta - theta_a)) / (2 pi), theta in radians."""
+    return (1.0 + a * np.cos(2.0 * (np.asarray(theta) - np.radians(theta_a_deg)))) / (2 * np.pi)
