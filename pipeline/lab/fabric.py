@@ -28,9 +28,7 @@ def fabric_tensor(nx: np.ndarray, ny: np.ndarray) -> np.ndarray:
     if np.any(norm == 0):
         raise ValueError("a contact normal has zero length")
     nx, ny = nx / norm, ny / norm
-    return np.array(
-        [[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]]
-    )
+    return np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
 
 
 def anisotropy(tensor: np.ndarray) -> tuple[float, float]:
@@ -117,9 +115,7 @@ def contact_fabric(snapshot: dict) -> dict:
     ny = y[ci[pair]] - y[cj[pair]]
     tensor = fabric_tensor(nx, ny)
     a, theta = anisotropy(tensor)
-    out.update(
-        a=a, theta_a_deg=theta, F_xx=tensor[0, 0], F_yy=tensor[1, 1], F_xy=tensor[0, 1]
-    )
+    out.update(a=a, theta_a_deg=theta, F_xx=tensor[0, 0], F_yy=tensor[1, 1], F_xy=tensor[0, 1])
     out["normal_angles"] = np.arctan2(ny, nx) % np.pi
     return out
 

@@ -63,8 +63,12 @@ def test_void_ratio_and_end_state():
         critical_state.void_ratio(np.array([0.0]))
     eps = np.linspace(0, 0.15, 151)
     curve = pd.DataFrame(
-        {"eps_a": eps, "p": 5000.0 + 0 * eps, "q": np.where(eps > 0.115, 2000.0, 3000.0),
-         "area_fraction": np.where(eps > 0.115, 0.8, 0.85)}
+        {
+            "eps_a": eps,
+            "p": 5000.0 + 0 * eps,
+            "q": np.where(eps > 0.115, 2000.0, 3000.0),
+            "area_fraction": np.where(eps > 0.115, 0.8, 0.85),
+        }
     )
     end = critical_state.end_state(curve, fraction=0.2)
     assert end["q_end"] == pytest.approx(2000.0, rel=1e-12)
@@ -125,8 +129,14 @@ def test_rattlers_are_removed_iteratively_and_coordination_counts_the_rest():
     fn = np.ones(ci.size)
     # an unloaded contact (F_n = 0) between 0 and 4 does not count
     ci, cj, fn = np.append(ci, 0), np.append(cj, 4), np.append(fn, 0.0)
-    snap = {"x": x, "y": y, "kind": kind, "contact_i": ci, "contact_j": cj,
-            "contact_normal_force": fn}
+    snap = {
+        "x": x,
+        "y": y,
+        "kind": kind,
+        "contact_i": ci,
+        "contact_j": cj,
+        "contact_normal_force": fn,
+    }
     active, pair = fabric.load_bearing(ci, cj, fn, kind)
     assert active.tolist() == [True] * 9 + [False, False]
     out = fabric.contact_fabric(snap)
