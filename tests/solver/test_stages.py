@@ -249,3 +249,35 @@ def test_time_stops_land_on_the_requested_time(specimen, tmp_path):
     at_t = [s for s in snaps if s["label"] == f"time={ts}"]
     assert len(at_t) == 1
     assert abs(at_t[0]["time"] - ts) <= DT
+
+
+def test_snapshots_at_axial_strains(specimen, tmp_path):
+    """record.snapshot_axial_strains: one snapshot at the first record past each strain of a
+    stage that stops on axial strain, its strain measured from the stage's start height."""
+    wall = {"mode": "velocity", "velocity": 0.05, "max_displacement": 1.0}
+    stages = [
+        {"name": "settle", "stop": {"time": 1.0e-3}},
+        {
+            "name": "shear",
+            "walls": {"bottom": dict(wall), "top": dict(wall)},
+            "stop": {"axial_strain": 0.02},
+        },
+    ]
+    wanted = [0.005, 0.01, 0.015]
+    scene = _scene(specimen, stages, every=20, snapshot_axial_strains=wanted)
+    out = tmp_path / "strains.zarr"
+    run_scene(scene, out, resume=False, progress="none")
+    import zarr
+
+    root = zarr.open_group(str(out), mode="r")
+    snaps = [dict(g.attrs) for _, g in root["snapshots"].groups()]
+    height0 = BOX["top"] - BOX["bottom"]
+    # per record the two walls move 2 * v * 20 * dt: the snapshot lies within one record
+    per_record = 2 * 0.05 * 20 * DT / height0
+    for e in wanted:
+        found = [s for s in snaps if s["label"] == f"axial_strain={e}"]
+        assert len(found) == 1, (e, [s["label"] for s in snaps])
+        assert found[0]["stage"] == "shear"
+        walls = found[0]["walls"]
+        strain = (height0 - (walls[3] - walls[2])) / height0
+        assert e - 1e-12 <= strain <= e + per_record + 1e-12
