@@ -226,6 +226,38 @@ properties:
           residual_fraction: {type: number, exclusiveMinimum: 0, maximum: 1.0}
           dilatancy_window: {type: number, exclusiveMinimum: 0, maximum: 0.5}
 
+  envelope:
+    description: >
+      pressure sweep of the biaxial test (rule envelope; STUDY section 10): every pressure on
+      every listed compacted specimen, every seed.
+    type: object
+    additionalProperties: false
+    required: [pressures, specimens, snapshot_strain_step, confidence, end_fraction,
+               max_edge_diameters, band_strip_diameters, rose_bins, map_pressure]
+    properties:
+      pressures:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}   # N/m
+      specimens:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [scenario]
+          properties:
+            scenario: {enum: [walls, membrane, combined]}
+            speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}   # m/s
+      snapshot_strain_step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      end_fraction: {type: number, exclusiveMinimum: 0, maximum: 1.0}
+      max_edge_diameters: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+      band_strip_diameters: {type: number, exclusiveMinimum: 0, maximum: 100.0}
+      rose_bins: {type: integer, minimum: 4, maximum: 360, multipleOf: 2}
+      map_pressure: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}   # N/m
+
   figures:
     type: object
     additionalProperties: false

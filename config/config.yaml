@@ -98,6 +98,20 @@ biaxial:                      # on every compacted specimen (walls_speeds filter
     residual_fraction: 0.2    # residual phi = mean over the last 20 % of the axial strain
     dilatancy_window: 0.01    # +- axial strain around the peak for d eps_v / d eps_a
 
+envelope:                     # pressure sweep of the biaxial test (STUDY section 10): target
+                              # `envelope`, not part of `all` (README, "Element tests")
+  pressures: [1250.0, 2500.0, 5000.0, 10000.0, 20000.0]   # N/m, isotropic and lateral pressure
+  specimens:                  # compacted specimens tested at every pressure, every seed
+    - {scenario: combined}
+    - {scenario: walls, speed: 0.01}   # m/s
+  snapshot_strain_step: 0.01  # a snapshot every 1 % of axial strain during shear
+  confidence: 0.95            # of the envelope and critical-state intervals
+  end_fraction: 0.2           # end-of-shear (critical) state: mean over the last 20 % of eps_a
+  max_edge_diameters: 4.0     # local strain: drop triangles with an edge longer than 4 d50
+  band_strip_diameters: 2.0   # shear band detector: strip width 2 d50
+  rose_bins: 36               # rose diagrams: 10 degree sectors
+  map_pressure: 5000.0        # N/m, the test of the strain maps (figures.seed); one of pressures
+
 figures:
   seed: 0                     # the specimen drawn in the single-run figures
   reference_speed: 0.01       # m/s, the scenario-1 run compared with scenarios 2 and 3

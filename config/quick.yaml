@@ -77,6 +77,19 @@ biaxial:
     residual_fraction: 0.2
     dilatancy_window: 0.01
 
+envelope:
+  pressures: [2500.0, 5000.0, 10000.0]
+  specimens:
+    - {scenario: combined}
+    - {scenario: walls, speed: 0.05}
+  snapshot_strain_step: 0.01
+  confidence: 0.95
+  end_fraction: 0.2
+  max_edge_diameters: 4.0
+  band_strip_diameters: 2.0
+  rose_bins: 36
+  map_pressure: 5000.0
+
 figures:
   seed: 0
   reference_speed: 0.05

@@ -140,7 +140,8 @@ def band_angle(
     default 1); ``angles_deg``: trial directions (default 0 to 179.5 by 0.5). Returns
     ``angle_deg`` in [0, 180), ``inclination_deg`` (from the x axis, [0, 90]), ``contrast``
     (the largest weighted variance of the strip means over the weighted variance of the values,
-    0..1) and ``offset`` (m, the band's position along its normal through the centroid).
+    0..1), ``centre_x``, ``centre_y`` (m, the weighted centroid of the points) and ``offset``
+    (m, the position of the band's strongest strip along its normal through that centroid).
     """
     x = np.asarray(x, float)
     y = np.asarray(y, float)
@@ -177,6 +178,8 @@ def band_angle(
         "inclination_deg": min(theta % 180.0, 180.0 - theta % 180.0),
         "contrast": between / total_var if total_var > 0 else float("nan"),
         "offset": offset,
+        "centre_x": float(xc),
+        "centre_y": float(yc),
     }
 
 

@@ -1,0 +1,393 @@
+"""The biaxial pressure sweep (STUDY section 10): scenes, and the analysis of its run stores.
+
+Each test is the study's biaxial test (``pipeline.scenarios``) at one confining pressure ``p``
+on one compacted specimen; the axial wall speed follows from the inertial number at that ``p``
+(``v_a`` grows as sqrt(p)). During shear the solver takes a snapshot every
+``snapshot_strain_step`` of axial strain (``record.snapshot_axial_strains``); with the
+snapshot at the end of the isotropic stage (eps_a = 0) and the final state they give the
+fabric and the local strain fields.
+
+Run stores: ``envelope/p{p}/{scenario}/{case}/seed{seed}.zarr`` under the results directory.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pandas as pd
+
+from pipeline.lab import critical_state, envelope, fabric, localisation
+
+
+# ---- scenes ---------------------------------------------------------------------------------
+def snapshot_strains(step: float, max_axial_strain: float) -> list[float]:
+    """Axial strains step, 2 step, ... below ``max_axial_strain`` (rounded to 1e-9)."""
+    if not 0.0 < step < max_axial_strain:
+        raise ValueError(
+            f"envelope.snapshot_strain_step = {step}: must lie in (0, biaxial.max_axial_strain "
+            f"= {max_axial_strain})"
+        )
+    count = int(np.floor(max_axial_strain / step + 1e-9))
+    strains = [round(k * step, 9) for k in range(1, count + 1)]
+    return [e for e in strains if e < max_axial_strain - 1e-12]
+
+
+def envelope_scene_from_state(
+    config: dict, scenario: str, compacted_store: str, state, pressure: float
+) -> dict:
+    """Scene of one sweep test (pure): the biaxial scene at ``pressure`` (N/m) with snapshots
+    during shear. ``config`` holds the blocks material, membrane, servo, numerics, record,
+    biaxial and envelope."""
+    from pipeline.scenarios import biaxial_scene_from_state
+
+    if not pressure > 0:
+        raise ValueError(f"envelope.pressures: {pressure} N/m must be > 0")
+    cfg = copy.deepcopy(config)
+    cfg["biaxial"]["pressure"] = float(pressure)
+    scene = biaxial_scene_from_state(cfg, scenario, compacted_store, state)
+    scene["record"]["snapshot_axial_strains"] = snapshot_strains(
+        float(config["envelope"]["snapshot_strain_step"]),
+        float(config["biaxial"]["max_axial_strain"]),
+    )
+    return scene
+
+
+def run_envelope_test(
+    config: dict,
+    scenario: str,
+    compacted_store: str,
+    pressure: float,
+    scene_path: str,
+    store_path: str,
+) -> dict:
+    """Build the sweep scene from the compacted store and run it."""
+    from pipeline.runs import run
+    from pipeline.scenarios import read_compacted_state
+
+    state = read_compacted_state(compacted_store)
+    scene = envelope_scene_from_state(config, scenario, compacted_store, state, pressure)
+    return run(scene, scene_path, store_path)
+
+
+# ---- one store ------------------------------------------------------------------------------
+def shear_snapshots(path: str, height0: float) -> list[tuple[float, dict]]:
+    """(eps_a, arrays) of the snapshots from the end of the isotropic stage to the end of
+    shear, in step order; eps_a from the top and bottom wall positions and the shear stage's
+    starting height ``height0`` (m). The ``final`` state closes the list."""
+    from pipeline.stores import open_store, read_group
+
+    root = open_store(path)
+    found = []
+    if "snapshots" in root:
+        for name, g in root["snapshots"].groups():
+            attrs = dict(g.attrs)
+            if attrs.get("stage") == "shear" or attrs.get("label") == "end of isotropic":
+                found.append((int(attrs["step"]), f"snapshots/{name}", attrs))
+    found.sort(key=lambda item: item[0])
+    out = []
+    steps = set()
+    for step, group, attrs in found:
+        if step in steps:  # two strains passed in one record: one state
+            continue
+        steps.add(step)
+        walls = attrs["walls"]
+        out.append(((height0 - (walls[3] - walls[2])) / height0, read_group(path, group)))
+    final = read_group(path, "final")
+    final_step = int(final["attrs"].get("step", -1)) if final.get("attrs") else -1
+    if final_step not in steps:
+        walls = final["attrs"].get("walls")
+        if walls is not None:
+            out.append(((height0 - (walls[3] - walls[2])) / height0, final))
+    return out
+
+
+def curve_states(curve: pd.DataFrame, end_fraction: float) -> dict:
+    """Peak, residual and end state of one stress-strain curve (``biaxial.stress_strain``):
+    p and q (N/m) at the largest mobilised friction angle and their means over the last
+    ``end_fraction`` of the axial strain, the void ratio at the start of shear and at the end."""
+    phi = curve["phi_deg"].to_numpy(dtype=float)
+    k = int(np.nanargmax(np.where(np.isfinite(phi), phi, -np.inf)))
+    end = critical_state.end_state(curve, end_fraction)
+    e = critical_state.void_ratio(curve["area_fraction"].to_numpy(dtype=float))
+    return {
+        "p_peak": float(curve["p"].iloc[k]),
+        "q_peak_phi": float(curve["q"].iloc[k]),
+        "p_residual": end["p_end"],
+        "q_residual": end["q_end"],
+        "e_start": float(e[0]),
+        "p_start": float(curve["p"].iloc[0]),
+        **end,
+    }
+
+
+def fabric_rows(snapshots: list[tuple[float, dict]]) -> list[dict]:
+    """One row per snapshot: eps_a and :func:`fabric.contact_fabric` (without the angles)."""
+    rows = []
+    for eps_a, snap in snapshots:
+        fab = fabric.contact_fabric(snap)
+        fab.pop("normal_angles")
+        rows.append({"eps_a": float(eps_a), **fab})
+    return rows
+
+
+def grain_arrays(snap: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, angle, radius) of the grains (kind 0) of a snapshot; angle rad (zeros if the
+    store has none)."""
+    kind = np.asarray(snap.get("kind", np.zeros(len(snap["x"]), dtype=int)))
+    grains = kind == 0
+    angle = np.asarray(snap.get("angle", np.zeros(kind.size)), dtype=float)
+    return (
+        np.asarray(snap["x"], float)[grains],
+        np.asarray(snap["y"], float)[grains],
+        angle[grains],
+        np.asarray(snap["radius"], float)[grains],
+    )
+
+
+def strain_field(earlier: dict, later: dict, d50: float, max_edge_diameters: float) -> dict:
+    """Local strain between two snapshots (:func:`localisation.local_strain` on the grains,
+    triangles longer than ``max_edge_diameters * d50`` dropped) and each grain's rotation
+    ``grain_rotation`` (rad)."""
+    x0, y0, a0, _ = grain_arrays(earlier)
+    x1, y1, a1, _ = grain_arrays(later)
+    field = localisation.local_strain(x0, y0, x1, y1, max_edge=max_edge_diameters * d50)
+    field["x"], field["y"] = x0, y0
+    field["grain_rotation"] = a1 - a0
+    return field
+
+
+def band_rows(
+    snapshots: list[tuple[float, dict]], d50: float, eps_peak: float, settings: dict
+) -> list[dict]:
+    """Band inclination of the deviatoric strain over each snapshot interval and over the whole
+    post-peak part (from the snapshot nearest the peak to the last)."""
+    max_edge = float(settings["max_edge_diameters"])
+    strip = float(settings["band_strip_diameters"]) * d50
+    pairs = [(k, k + 1, "increment") for k in range(len(snapshots) - 1)]
+    strains = np.array([e for e, _ in snapshots])
+    k_peak = int(np.argmin(np.abs(strains - eps_peak)))
+    if k_peak < len(snapshots) - 1:
+        pairs.append((k_peak, len(snapshots) - 1, "post_peak"))
+    rows = []
+    for a, b, window in pairs:
+        field = strain_field(snapshots[a][1], snapshots[b][1], d50, max_edge)
+        band = localisation.band_angle(
+            field["cx"], field["cy"], field["eps_dev"], strip, field["area"]
+        )
+        rows.append(
+            {
+                "window": window,
+                "eps_a_from": float(strains[a]),
+                "eps_a_to": float(strains[b]),
+                "eps_dev_mean": float(np.average(field["eps_dev"], weights=field["area"])),
+                **band,
+            }
+        )
+    return rows
+
+
+def analyse_test(
+    path: str, settings: dict, residual_fraction: float, dilatancy_window: float
+) -> dict:
+    """Everything the sweep tables hold for one test store: ``summary`` (one dict), ``curve``
+    (stress-strain frame with void ratio), ``fabric`` and ``bands`` (lists of row dicts)."""
+    from pipeline.biaxial import analyse_store
+
+    curve, summary = analyse_store(path, residual_fraction, dilatancy_window)
+    curve = curve.copy()
+    curve["e"] = critical_state.void_ratio(curve["area_fraction"].to_numpy(dtype=float))
+    summary.update(curve_states(curve, float(settings["end_fraction"])))
+    snapshots = shear_snapshots(path, float(curve["height"].iloc[0]))
+    fab = fabric_rows(snapshots)
+    for row in fab:
+        row["q_over_p"] = float(np.interp(row["eps_a"], curve["eps_a"], curve["q_over_p"]))
+    bands = band_rows(snapshots, float(summary["d50"]), float(summary["eps_a_peak"]), settings)
+    predictions = localisation.band_predictions(summary["phi_peak_deg"], summary["psi_peak_deg"])
+    for row in bands:
+        row.update(predictions)
+    return {"summary": summary, "curve": curve, "fabric": fab, "bands": bands}
+
+
+# ---- tables over all tests -------------------------------------------------------------------
+def envelope_table(tests: pd.DataFrame, confidence: float) -> pd.DataFrame:
+    """Mohr-Coulomb fits (``envelope.fit_envelope``) from the peak and from the residual states,
+    per preparation (scenario and case) and over all tests (``specimens = all``)."""
+    rows = []
+    groups = [("all", tests)] + [
+        (f"{s}/{c}", g) for (s, c), g in tests.groupby(["scenario", "case"], sort=False)
+    ]
+    for label, g in groups:
+        for state, (p, q) in {
+            "peak": ("p_peak", "q_peak_phi"),
+            "residual": ("p_residual", "q_residual"),
+        }.items():
+            try:
+                fit = envelope.fit_envelope(g[p], g[q], g["seed"], confidence)
+            except ValueError as err:
+                fit = {"error": str(err)}
+            rows.append({"specimens": label, "state": state, "confidence": confidence, **fit})
+    return pd.DataFrame(rows)
+
+
+def critical_state_tables(
+    tests: pd.DataFrame, confidence: float
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(per test: end state, state parameter at the start and the end of shear; the line fits:
+    over all tests and per preparation, with M = mean q/p at the end)."""
+    fits = []
+    groups = [("all", tests)] + [
+        (f"{s}/{c}", g) for (s, c), g in tests.groupby(["scenario", "case"], sort=False)
+    ]
+    for label, g in groups:
+        try:
+            fit = critical_state.fit_csl(g["p_end"], g["e_end"], confidence)
+        except ValueError as err:
+            fit = {"error": str(err)}
+        fit["M"] = float(np.mean(g["q_over_p_end"]))
+        fit["M_std"] = float(np.std(g["q_over_p_end"], ddof=1)) if len(g) > 1 else float("nan")
+        fits.append({"specimens": label, "confidence": confidence, **fit})
+    line = pd.DataFrame(fits)
+    per_test = tests[
+        [
+            "scenario",
+            "case",
+            "seed",
+            "pressure",
+            "p_start",
+            "e_start",
+            "p_end",
+            "q_end",
+            "q_over_p_end",
+            "e_end",
+        ]
+    ].copy()
+    overall = line.iloc[0]
+    if np.isfinite(overall.get("Gamma", np.nan)):
+        g, lam = float(overall["Gamma"]), float(overall["lambda"])
+        per_test["psi_start"] = critical_state.state_parameter(
+            per_test["p_start"], per_test["e_start"], g, lam
+        )
+        per_test["psi_end"] = critical_state.state_parameter(
+            per_test["p_end"], per_test["e_end"], g, lam
+        )
+        per_test["side"] = np.where(per_test["psi_start"] < 0, "dense", "loose")
+    return per_test, line
+
+
+# ---- which tests, and where ------------------------------------------------------------------
+ENVELOPE_TABLES = (
+    "biaxial_envelope.csv",
+    "critical_state.csv",
+    "critical_state_line.csv",
+    "fabric_series.parquet",
+    "shear_bands.csv",
+    "envelope_tests.csv",
+    "envelope_series.parquet",
+)
+
+
+def sweep_cases(config: dict) -> list:
+    """The compaction cases (``targets.Case``) of ``envelope.specimens``: each entry names a
+    scenario and, for the scenarios that move walls, optionally a speed (m/s; omitted = every
+    speed of that scenario)."""
+    from pipeline.targets import compaction_cases
+
+    out = []
+    for k, entry in enumerate(config["envelope"]["specimens"]):
+        cases = compaction_cases(config, entry["scenario"])
+        if "speed" in entry:
+            want = float(entry["speed"])
+            cases = [c for c in cases if c.speed is not None and abs(c.speed - want) <= 1e-12]
+        if not cases:
+            known = [c.case for c in compaction_cases(config, entry["scenario"])]
+            raise ValueError(
+                f"envelope.specimens[{k}] = {entry}: no such compaction case (scenarios."
+                f"{entry['scenario']} has {known})"
+            )
+        out += [c for c in cases if c not in out]
+    return out
+
+
+def pressure_label(pressure: float) -> str:
+    """Directory label of a sweep pressure in N/m: ``1250 -> 'p1250'``."""
+    return f"p{float(pressure):g}"
+
+
+def envelope_path(config: dict, pressure: float, scenario: str, case: str, seed: int) -> str:
+    """Run store of one sweep test."""
+    from pipeline.targets import results_dir
+
+    label = pressure_label(pressure)
+    return f"{results_dir(config)}/envelope/{label}/{scenario}/{case}/seed{int(seed)}.zarr"
+
+
+def envelope_stores(config: dict) -> list[str]:
+    """Every sweep test: pressures x specimens x seeds."""
+    return [
+        envelope_path(config, p, c.scenario, c.case, s)
+        for p in config["envelope"]["pressures"]
+        for c in sweep_cases(config)
+        for s in config["seeds"]
+    ]
+
+
+def parse_envelope_path(path: str) -> dict:
+    """pressure (N/m), scenario, case and seed of a sweep store path."""
+    import re
+
+    m = re.search(
+        r"p(?P<p>[0-9.e+-]+)[/\\](?P<s>[^/\\]+)[/\\](?P<c>[^/\\]+)[/\\]seed(?P<seed>\d+)\.zarr/?$",
+        str(path),
+    )
+    if m is None:
+        raise ValueError(f"not a sweep store path .../p<pressure>/scenario/case/seedN.zarr: {path}")
+    return {"pressure": float(m["p"]), "scenario": m["s"], "case": m["c"], "seed": int(m["seed"])}
+
+
+def sweep_tables(
+    stores: list[str],
+    settings: dict,
+    residual_fraction: float,
+    dilatancy_window: float,
+    threads: int = 1,
+) -> dict[str, pd.DataFrame]:
+    """The sweep's tables (keys: the stems of :data:`ENVELOPE_TABLES`) from its run stores."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(path):
+        return path, analyse_test(path, settings, residual_fraction, dilatancy_window)
+
+    with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
+        results = list(pool.map(one, stores))
+    tests, curves, fabrics, bands = [], [], [], []
+    for path, result in results:
+        keys = parse_envelope_path(path)
+        tests.append({**keys, **result["summary"]})
+        curves.append(result["curve"].assign(**keys))
+        fabrics += [{**keys, **row} for row in result["fabric"]]
+        bands += [{**keys, **row} for row in result["bands"]]
+    tests = pd.DataFrame(tests)
+    confidence = float(settings["confidence"])
+    per_test, line = critical_state_tables(tests, confidence)
+    return {
+        "biaxial_envelope": envelope_table(tests, confidence),
+        "critical_state": per_test,
+        "critical_state_line": line,
+        "fabric_series": pd.DataFrame(fabrics),
+        "shear_bands": pd.DataFrame(bands),
+        "envelope_tests": tests,
+        "envelope_series": pd.concat(curves, ignore_index=True),
+    }
+
+
+def write_sweep_tables(tables: dict[str, pd.DataFrame], outputs: dict[str, str]) -> None:
+    """Write each table to its output path (csv or parquet by the suffix)."""
+    from pathlib import Path
+
+    for key, path in outputs.items():
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        if path.endswith(".parquet"):
+            tables[key].to_parquet(path, index=False)
+        else:
+            tables[key].to_csv(path, index=False)
