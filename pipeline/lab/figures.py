@@ -223,41 +223,49 @@ def strain_map(
 
     snaps = sweep.shear_snapshots(store, _shear_height0(store, read_series(store)))
     strains = np.array([e for e, _ in snaps])
-    k_peak = int(np.argmin(np.abs(strains - float(test["eps_a_peak"]))))
-    if k_peak == len(snaps) - 1:
-        k_peak = max(0, k_peak - 1)
+    k_peak = sweep.post_peak_index(strains, float(test["eps_a_peak"]))
     windows = [(0, len(snaps) - 1, "eps_a = 0 to end"), (k_peak, len(snaps) - 1, "peak to end")]
     fig = new_figure(12.0, 6.6)
     axes = fig.subplots(1, 3)
     max_edge = float(settings["max_edge_diameters"])
     for ax, (a, b, label) in zip(axes[:2], windows, strict=True):
         field = sweep.strain_field(snaps[a][1], snaps[b][1], d50, max_edge)
+        # a few boundary triangles (grains sliding along a membrane) would set the scale
+        top = float(np.nanpercentile(field["eps_dev"], 99))
         art = ax.tripcolor(
             field["x"] * MM,
             field["y"] * MM,
             field["triangles"],
             facecolors=field["eps_dev"],
             cmap="magma",
+            vmin=0.0,
+            vmax=top if top > 0 else None,
         )
         fig.colorbar(art, ax=ax, shrink=0.6, label="gamma_max / 2")
         ax.set_title(
             f"deviatoric strain, {label}\n"
-            f"(eps_a {100 * strains[a]:.1f} -> {100 * strains[b]:.1f} %)",
+            f"(eps_a {abs(100 * strains[a]):.1f} -> {100 * strains[b]:.1f} %)",
             fontsize=8,
         )
     field = sweep.strain_field(snaps[k_peak][1], snaps[-1][1], d50, max_edge)
     rotation = np.degrees(field["grain_rotation"])
     limit = float(np.nanpercentile(np.abs(rotation), 98)) or 1.0
     _, _, _, radius = sweep.grain_arrays(snaps[k_peak][1])
-    art = axes[2].scatter(
-        field["x"] * MM,
-        field["y"] * MM,
-        s=(radius * MM * 3) ** 2,
-        c=rotation,
+    from matplotlib.collections import EllipseCollection
+
+    art = EllipseCollection(
+        widths=2 * radius * MM,
+        heights=2 * radius * MM,
+        angles=0.0,
+        units="xy",
+        offsets=np.column_stack([field["x"], field["y"]]) * MM,
+        offset_transform=axes[2].transData,
         cmap="coolwarm",
-        vmin=-limit,
-        vmax=limit,
+        edgecolors="none",
     )
+    art.set_array(rotation)
+    art.set_clim(-limit, limit)
+    axes[2].add_collection(art)
     fig.colorbar(art, ax=axes[2], shrink=0.6, label="grain rotation (deg, counter-clockwise +)")
     axes[2].set_title("grain rotation, peak to end", fontsize=8)
     post = bands[

@@ -18,8 +18,9 @@ Shear band inclination (projection method): for each trial direction theta (degr
 x axis, the sigma3 direction of the biaxial test), the points are projected on the band
 normal (-sin theta, cos theta) and binned in strips of width ``strip``; a band along theta
 concentrates the strain in a few strips, so the area-weighted variance of the strip means is
-largest there. The band angle is that maximiser, reported in [0, 180); its inclination from
-the sigma3 direction is min(theta, 180 - theta) in [0, 90].
+largest there (strips holding less than half the median strip's weight, cut short by the
+corners of the outline, are left out). The band angle is that maximiser, reported in
+[0, 180); its inclination from the sigma3 direction is min(theta, 180 - theta) in [0, 90].
 """
 
 from __future__ import annotations
@@ -132,12 +133,15 @@ def band_angle(
     strip: float,
     weight: np.ndarray | None = None,
     angles_deg: np.ndarray | None = None,
+    min_strip_fraction: float = 0.5,
 ) -> dict:
     """Direction of the strongest band of ``value`` (e.g. deviatoric strain) at points (x, y)
     (m) by the projection method (module docstring).
 
     ``strip``: strip width (m), about two grain diameters; ``weight``: per-point weights (areas;
-    default 1); ``angles_deg``: trial directions (default 0 to 179.5 by 0.5). Returns
+    default 1); ``angles_deg``: trial directions (default 0 to 179.5 by 0.5);
+    ``min_strip_fraction``: strips with less weight than this fraction of the median strip's
+    are left out (the corners of the outline). Returns
     ``angle_deg`` in [0, 180), ``inclination_deg`` (from the x axis, [0, 90]), ``contrast``
     (the largest weighted variance of the strip means over the weighted variance of the values,
     0..1), ``centre_x``, ``centre_y`` (m, the weighted centroid of the points) and ``offset``
@@ -165,9 +169,10 @@ def band_angle(
         k = np.floor((s - s.min()) / strip).astype(np.int64)
         ws = np.bincount(k, weights=w)
         vs = np.bincount(k, weights=w * value)
-        filled = ws > 0
+        # strips cut short by the outline (corners) hold a few points and would win on noise
+        filled = ws >= min_strip_fraction * np.median(ws[ws > 0])
         strip_mean = vs[filled] / ws[filled]
-        between = np.sum(ws[filled] * (strip_mean - mean) ** 2) / np.sum(w)
+        between = np.sum(ws[filled] * (strip_mean - mean) ** 2) / np.sum(ws[filled])
         if between > best[0]:
             top = np.nonzero(filled)[0][np.argmax(strip_mean)]
             offset = s.min() + (top + 0.5) * strip

@@ -157,18 +157,26 @@ def strain_field(earlier: dict, later: dict, d50: float, max_edge_diameters: flo
     return field
 
 
+def post_peak_index(strains: np.ndarray, eps_peak: float) -> int:
+    """Index of the snapshot where the post-peak window starts: the one nearest the peak's
+    axial strain, at least one snapshot before the last."""
+    strains = np.asarray(strains, dtype=float)
+    if strains.size < 2:
+        raise ValueError(f"a post-peak window needs two or more snapshots, got {strains.size}")
+    return min(int(np.argmin(np.abs(strains - eps_peak))), strains.size - 2)
+
+
 def band_rows(
     snapshots: list[tuple[float, dict]], d50: float, eps_peak: float, settings: dict
 ) -> list[dict]:
     """Band inclination of the deviatoric strain over each snapshot interval and over the whole
-    post-peak part (from the snapshot nearest the peak to the last)."""
+    post-peak part (from :func:`post_peak_index` to the last snapshot)."""
     max_edge = float(settings["max_edge_diameters"])
     strip = float(settings["band_strip_diameters"]) * d50
     pairs = [(k, k + 1, "increment") for k in range(len(snapshots) - 1)]
     strains = np.array([e for e, _ in snapshots])
-    k_peak = int(np.argmin(np.abs(strains - eps_peak)))
-    if k_peak < len(snapshots) - 1:
-        pairs.append((k_peak, len(snapshots) - 1, "post_peak"))
+    if len(snapshots) >= 2:
+        pairs.append((post_peak_index(strains, eps_peak), len(snapshots) - 1, "post_peak"))
     rows = []
     for a, b, window in pairs:
         field = strain_field(snapshots[a][1], snapshots[b][1], d50, max_edge)

@@ -211,3 +211,10 @@ def test_band_detector_recovers_the_angle_of_a_synthetic_band(theta):
 def test_band_predictions():
     pred = localisation.band_predictions(30.0, 10.0)
     assert pred == {"mohr_coulomb_deg": 60.0, "roscoe_deg": 50.0, "arthur_deg": 55.0}
+
+
+def test_band_detector_picks_the_stronger_of_two_conjugate_bands():
+    x, y, strong = _band_field(60.0, seed=2)
+    _, _, weak = _band_field(120.0, seed=2)
+    band = localisation.band_angle(x, y, strong + 0.5 * weak, strip=0.002)
+    assert band["angle_deg"] == pytest.approx(60.0, abs=1.0)

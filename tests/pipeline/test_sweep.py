@@ -1,0 +1,100 @@
+"""The pressure sweep's scenes and targets (pipeline/lab/sweep.py) and its workflow target."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import synthetic
+from test_workflow import _dry, _jobs
+from workflow_helpers import ROOT, load_config
+
+from pipeline import scenarios, targets
+from pipeline.lab import sweep
+
+
+def test_snapshot_strains():
+    assert sweep.snapshot_strains(0.01, 0.05) == [0.01, 0.02, 0.03, 0.04]
+    assert sweep.snapshot_strains(0.02, 0.15)[-1] == 0.14
+    with pytest.raises(ValueError, match="snapshot_strain_step"):
+        sweep.snapshot_strains(0.2, 0.15)
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "quick.yaml"])
+def test_sweep_scenes_are_valid_and_scale_the_speed_with_the_pressure(tmp_path, name):
+    from solver.scene import load_scene
+
+    config = load_config(name)
+    cases = sweep.sweep_cases(config)
+    assert {c.scenario for c in cases} == {e["scenario"] for e in config["envelope"]["specimens"]}
+    for case in cases:
+        comp = scenarios.compaction_scene(config, case.scenario, case.speed, 0, "s.zarr")
+        store = tmp_path / f"{case.scenario}_{case.case}.zarr"
+        synthetic.compaction_store(store, comp)
+        state = scenarios.read_compacted_state(str(store))
+        speeds = []
+        for p in config["envelope"]["pressures"]:
+            scene = sweep.envelope_scene_from_state(config, case.scenario, str(store), state, p)
+            load_scene(scene)
+            iso, shear = scene["stages"]
+            assert iso["pressure"]["value"] == [p] and shear["pressure"]["value"] == [p]
+            strains = scene["record"]["snapshot_axial_strains"]
+            assert strains[0] == pytest.approx(config["envelope"]["snapshot_strain_step"])
+            assert max(strains) < config["biaxial"]["max_axial_strain"]
+            v = shear["walls"]["top"]["velocity"]
+            height = state.box["top"] - state.box["bottom"]
+            rho = config["material"]["density"]
+            t = config["material"]["thickness"]
+            inertial = 2 * v / height * state.d50 * math.sqrt(rho * t / p)
+            assert inertial == pytest.approx(config["biaxial"]["inertial_number"])
+            speeds.append(v)
+        # v grows as sqrt(p) at a fixed inertial number
+        ratio = np.array(speeds) / speeds[0]
+        pressures = np.array(config["envelope"]["pressures"], dtype=float)
+        np.testing.assert_allclose(ratio, np.sqrt(pressures / pressures[0]), rtol=1e-12)
+    # the study config is not changed by building a sweep scene
+    assert config["biaxial"]["pressure"] == load_config(name)["biaxial"]["pressure"]
+
+
+def test_sweep_cases_name_the_missing_case(study_config):
+    study_config["envelope"]["specimens"] = [{"scenario": "walls", "speed": 0.3}]
+    with pytest.raises(ValueError, match=r"envelope.specimens\[0\].*v0.5"):
+        sweep.sweep_cases(study_config)
+
+
+def test_envelope_paths_round_trip(study_config):
+    stores = sweep.envelope_stores(study_config)
+    n = len(study_config["envelope"]["pressures"]) * 2 * len(study_config["seeds"])
+    assert len(stores) == len(set(stores)) == n
+    ref = sweep.parse_envelope_path(stores[-1])
+    assert ref == {"pressure": 20000.0, "scenario": "walls", "case": "v0.01", "seed": 2}
+
+
+def test_envelope_target_dry_run(tmp_path):
+    jobs = _jobs(_dry(tmp_path, "envelope"))
+    config = load_config("config.yaml")
+    n = len(config["envelope"]["pressures"]) * 2 * len(config["seeds"])
+    assert jobs["envelope_run"] == n
+    assert jobs["envelope_tables"] == jobs["envelope_figures"] == jobs["envelope"] == 1
+    # the compactions it needs: scenario 3 and scenario 1 at 0.01 m/s, every seed
+    assert jobs["compact"] == 2 * len(config["seeds"]) and "biaxial_run" not in jobs
+    quick = _jobs(_dry(tmp_path, "envelope", configfile=ROOT / "config" / "quick.yaml"))
+    assert quick["envelope_run"] == 6 and quick["compact"] == 2
+
+
+def test_map_pressure_must_be_swept(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("envelope:\n  map_pressure: 7000.0\n")
+    from workflow_helpers import snakemake
+
+    res = snakemake(
+        "-n", "--nolock", "--configfile", str(bad), "--config", f"results_dir={tmp_path}"
+    )
+    assert res.returncode != 0
+    assert "envelope.map_pressure = 7000.0 N/m is not one of" in res.stdout + res.stderr
+
+
+def test_targets_unchanged(study_config):
+    # the sweep has its own stores: the study's biaxial stores are not among them
+    assert not set(sweep.envelope_stores(study_config)) & set(targets.biaxial_stores(study_config))
