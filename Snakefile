@@ -15,6 +15,7 @@ include: "pipeline/rules/compaction.smk"
 include: "pipeline/rules/biaxial.smk"
 include: "pipeline/rules/analysis.smk"
 include: "pipeline/rules/envelope.smk"
+include: "pipeline/rules/size_effect.smk"
 include: "pipeline/rules/numerics_helpers.smk"
 include: "pipeline/rules/numerics.smk"
 

@@ -258,6 +258,29 @@ properties:
       rose_bins: {type: integer, minimum: 4, maximum: 360, multipleOf: 2}
       map_pressure: {type: number, exclusiveMinimum: 0, maximum: 1.0e+8}   # N/m
 
+  size_effect:
+    description: >
+      seed spread of the peak friction angle at specimen.n and at factor x specimen.n (box x
+      sqrt(factor)); rule size_effect.
+    type: object
+    additionalProperties: false
+    required: [factor, seeds, specimen, precision_deg]
+    properties:
+      factor: {type: number, exclusiveMinimum: 1, maximum: 100}
+      seeds:
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
+      specimen:
+        type: object
+        additionalProperties: false
+        required: [scenario]
+        properties:
+          scenario: {enum: [walls, membrane, combined]}
+          speed: {type: number, exclusiveMinimum: 0, maximum: 100.0}   # m/s
+      precision_deg: {type: number, exclusiveMinimum: 0, maximum: 90}
+
   figures:
     type: object
     additionalProperties: false

@@ -112,6 +112,13 @@ envelope:                     # pressure sweep of the biaxial test (STUDY sectio
   rose_bins: 36               # rose diagrams: 10 degree sectors
   map_pressure: 5000.0        # N/m, the test of the strain maps (figures.seed); one of pressures
 
+size_effect:                  # seed spread of phi_peak at N and factor x N: target `size_effect`,
+                              # not part of `all` (README, "Element tests")
+  factor: 4                   # particles x 4 in a box x 2: same grading, same area fraction
+  seeds: [0, 1, 2]
+  specimen: {scenario: walls, speed: 0.01}   # the compaction both sizes get (speed in m/s)
+  precision_deg: 0.5          # seeds for a 95 % interval of +- 0.5 degrees on the mean phi_peak
+
 figures:
   seed: 0                     # the specimen drawn in the single-run figures
   reference_speed: 0.01       # m/s, the scenario-1 run compared with scenarios 2 and 3

@@ -90,6 +90,12 @@ envelope:
   rose_bins: 36
   map_pressure: 5000.0
 
+size_effect:
+  factor: 4
+  seeds: [0, 1]
+  specimen: {scenario: walls, speed: 0.05}
+  precision_deg: 0.5
+
 figures:
   seed: 0
   reference_speed: 0.05

@@ -218,3 +218,36 @@ def test_band_detector_picks_the_stronger_of_two_conjugate_bands():
     _, _, weak = _band_field(120.0, seed=2)
     band = localisation.band_angle(x, y, strong + 0.5 * weak, strip=0.002)
     assert band["angle_deg"] == pytest.approx(60.0, abs=1.0)
+
+
+# ---- size effect --------------------------------------------------------------------------------
+def test_scaled_config_keeps_the_area_fraction():
+    from workflow_helpers import load_config
+
+    study_config = load_config("config.yaml")
+    from pipeline.lab import size
+
+    big = size.scaled_config(study_config, 4)
+    assert big["specimen"]["n"] == 4 * study_config["specimen"]["n"]
+    box0, box = study_config["specimen"]["box"], big["specimen"]["box"]
+    area0 = (box0["right"] - box0["left"]) * (box0["top"] - box0["bottom"])
+    area = (box["right"] - box["left"]) * (box["top"] - box["bottom"])
+    assert area == pytest.approx(4 * area0)
+    assert big["scenarios"]["walls"]["displacement"] == pytest.approx(
+        2 * study_config["scenarios"]["walls"]["displacement"]
+    )
+    assert big["results_dir"].endswith(f"/size/n{big['specimen']['n']}")
+    assert study_config["specimen"]["n"] == 2658  # not changed in place
+
+
+def test_seeds_for_precision():
+    from scipy import stats
+
+    from pipeline.lab import size
+
+    n = size.seeds_for_precision(1.0, 0.5)
+    t = stats.t.ppf(0.975, [n - 2, n - 1])
+    assert t[1] / np.sqrt(n) <= 0.5 < t[0] / np.sqrt(n - 1)
+    table = size.size_table({100: [20.0, 21.0, 22.0], 400: [21.0, 21.5]}, 0.5)
+    assert table["phi_peak_std_deg"].tolist() == pytest.approx([1.0, np.sqrt(0.125)])
+    assert table["n_seeds"].tolist() == [3, 2]
