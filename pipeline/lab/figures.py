@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from pipeline.figures.common import MM, case_label, new_figure, no_data, save
-from pipeline.lab import fabric, localisation, sweep
+from pipeline.figures.common import MM, case_label, new_figure, save
+from pipeline.lab import fabric, sweep
 
 KN = 1.0e-3  # N/m -> kN/m
 STATES = ("peak", "residual")
@@ -308,21 +308,20 @@ def strain_map(
 def draw_envelope_figures(
     inputs: dict, outputs: dict, settings: dict, seed: int, dpi: int, analysis: dict | None = None
 ) -> None:
-    """Every figure of rule envelope_figures (output keys: figure stems)."""
-    tests = pd.read_csv(inputs["tests"])
-    fits = pd.read_csv(inputs["envelope"])
+    """Every figure of rule envelope_figures. ``inputs``: the sweep tables by stem and the
+    strain-map stores as ``biaxial_strain_map_<scenario>_<case>``; ``outputs``: figure stems."""
+    tests = pd.read_csv(inputs["envelope_tests"])
+    fits = pd.read_csv(inputs["biaxial_envelope"])
     states = pd.read_csv(inputs["critical_state"])
     line = pd.read_csv(inputs["critical_state_line"])
-    fab = pd.read_parquet(inputs["fabric"])
-    series = pd.read_parquet(inputs["series"])
-    bands = pd.read_csv(inputs["bands"])
+    fab = pd.read_parquet(inputs["fabric_series"])
+    series = pd.read_parquet(inputs["envelope_series"])
+    bands = pd.read_csv(inputs["shear_bands"])
     stores = {
         k[len("biaxial_strain_map_") :]: v
         for k, v in inputs.items()
         if k.startswith("biaxial_strain_map_")
     }
-    if not stores:
-        stores = {k: v for k, v in inputs.items() if str(v).endswith(".zarr")}
     mohr_envelope(tests, fits, outputs["biaxial_mohr_envelope"], dpi)
     critical_state_figure(series, states, line, outputs["biaxial_critical_state"], dpi)
     fabric_rose(stores, tests, int(settings["rose_bins"]), outputs["biaxial_fabric_rose"], dpi)
@@ -332,6 +331,3 @@ def draw_envelope_figures(
         if out is None:
             continue
         strain_map(store, tests, bands, settings, out, dpi)
-
-
-__all__ = ["draw_envelope_figures", "no_data", "localisation"]

@@ -1,45 +1,8 @@
 # Size effect (STUDY section 10): the seed spread of the peak friction angle of the biaxial test
 # at the study's N and at size_effect.factor x N (box x sqrt(factor)). Target `size_effect`;
-# not part of `all`. Files of the large specimens: results/size/n<N>/...
-from pipeline.lab import size as _size
+# not part of `all`. Files of the large specimens: results/size/n<N>/... Helpers: lab_helpers.smk.
 
 if "size_effect" in config:
-    SIZE = config["size_effect"]
-    SIZE_CONFIG = _size.scaled_config(config, float(SIZE["factor"]))
-    SIZE_R = SIZE_CONFIG["results_dir"]
-    SIZE_SEEDS = [int(s) for s in SIZE["seeds"]]
-
-    def _size_case(cfg):
-        entry = SIZE["specimen"]
-        cases = targets.compaction_cases(cfg, entry["scenario"])
-        if "speed" in entry:
-            cases = [c for c in cases if c.speed is not None and abs(c.speed - float(entry["speed"])) <= 1e-12]
-        if not cases:
-            raise ValueError(f"invalid config:\n  size_effect.specimen = {entry}: no such compaction case")
-        return cases[0]
-
-    SIZE_CASE = _size_case(config)
-
-    def size_specimen_params(wildcards):
-        spec = SIZE_CONFIG["specimen"]
-        return {
-            "seed": int(wildcards.seed),
-            "n": int(spec["n"]),
-            "box": dict(spec["box"]),
-            "grading": spec.get("grading"),
-            "density": float(SIZE_CONFIG["material"]["density"]),
-            "thickness": float(SIZE_CONFIG["material"]["thickness"]),
-        }
-
-    def size_compaction_scene(wildcards, input):
-        case = targets.find_case(SIZE_CONFIG, wildcards.scenario, wildcards.case)
-        return scenarios.compaction_scene(
-            SIZE_CONFIG, case.scenario, case.speed, int(wildcards.seed), str(input.specimen)
-        )
-
-    def size_biaxial_params(wildcards):
-        keys = ("material", "membrane", "servo", "numerics", "record", "biaxial")
-        return {k: SIZE_CONFIG[k] for k in keys}
 
     rule size_specimen:
         output:
@@ -97,14 +60,8 @@ if "size_effect" in config:
 
     rule size_effect_table:
         input:
-            base=[
-                targets.biaxial_path(config, SIZE_CASE.scenario, SIZE_CASE.case, s)
-                for s in SIZE_SEEDS
-            ],
-            large=[
-                targets.biaxial_path(SIZE_CONFIG, SIZE_CASE.scenario, SIZE_CASE.case, s)
-                for s in SIZE_SEEDS
-            ],
+            base=size_stores()[0],
+            large=size_stores()[1],
         output:
             table=f"{R}/tables/size_effect.csv",
         log:
@@ -112,9 +69,9 @@ if "size_effect" in config:
         benchmark:
             f"{R}/benchmarks/size_effect.tsv"
         params:
-            sizes=lambda wildcards: [int(config["specimen"]["n"]), int(SIZE_CONFIG["specimen"]["n"])],
-            precision=float(SIZE["precision_deg"]),
-            analysis=lambda wildcards: dict(config["biaxial"]["analysis"]),
+            sizes=size_numbers,
+            precision=size_precision,
+            analysis=biaxial_analysis,
         threads: rule_threads("aggregate")
         resources:
             mem_mb=rule_mem_mb("aggregate"),
