@@ -98,3 +98,50 @@ def test_map_pressure_must_be_swept(tmp_path):
 def test_targets_unchanged(study_config):
     # the sweep has its own stores: the study's biaxial stores are not among them
     assert not set(sweep.envelope_stores(study_config)) & set(targets.biaxial_stores(study_config))
+
+
+@pytest.mark.slow
+def test_quick_sweep_end_to_end(tmp_path):
+    """The envelope target with the real solver on the quick specimen, two pressures and one
+    preparation: every table and figure, snapshots at each strain step, physical ranges."""
+    import pandas as pd
+    from workflow_helpers import snakemake
+
+    override = tmp_path / "sweep.yaml"
+    override.write_text(
+        "envelope:\n"
+        "  pressures: [2500.0, 5000.0]\n"
+        "  specimens: [{scenario: walls, speed: 0.05}]\n"
+        "  map_pressure: 5000.0\n"
+    )
+    results = tmp_path / "results"
+    args = ["--configfile", str(ROOT / "config" / "quick.yaml"), str(override)]
+    res = snakemake(
+        "envelope", "--cores", "2", "--nolock", *args, "--config", f"results_dir={results}"
+    )
+    assert res.returncode == 0, res.stdout[-5000:] + res.stderr[-5000:]
+    tables = results / "tables"
+    fits = pd.read_csv(tables / "biaxial_envelope.csv")
+    peak = fits[(fits["specimens"] == "all") & (fits["state"] == "peak")].iloc[0]
+    assert 10.0 < peak["phi_deg"] < 35.0  # 2D disks, mu = 0.5 (STUDY section 7)
+    assert abs(peak["c_over_p"]) < 0.2  # cohesionless
+    fab = pd.read_parquet(tables / "fabric_series.parquet")
+    # eps_a = 0, each 1 % up to the quick config's 5 %, and the final state
+    for _, g in fab.groupby("pressure"):
+        strains = np.sort(g["eps_a"].to_numpy())
+        np.testing.assert_allclose(strains, [0, 0.01, 0.02, 0.03, 0.04, 0.05], atol=2e-3)
+        assert g["a"].iloc[-1] > g["a"].iloc[0]  # shear makes the fabric anisotropic
+        assert np.all((g["coordination_mechanical"] > 2.5) & (g["coordination_mechanical"] < 5))
+    bands = pd.read_csv(tables / "shear_bands.csv")
+    assert set(bands["window"]) == {"increment", "post_peak"}
+    assert bands["inclination_deg"].between(0, 90).all()
+    states = pd.read_csv(tables / "critical_state.csv")
+    assert len(states) == 2 and (states["e_end"] > 0).all()
+    for name in (
+        "biaxial_mohr_envelope",
+        "biaxial_critical_state",
+        "biaxial_fabric_rose",
+        "biaxial_fabric_series",
+        "biaxial_strain_map_walls_v0.05",
+    ):
+        assert (results / "figures" / f"{name}.png").stat().st_size > 10_000
