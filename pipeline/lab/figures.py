@@ -169,7 +169,8 @@ def fabric_rose(stores: dict, tests: pd.DataFrame, bins: int, path: str, dpi: in
             ax.plot(theta, fabric.normal_density(theta, fab["a"], fab["theta_a_deg"]), "r-", lw=1)
             ax.set_yticklabels([])
             ax.set_title(
-                f"{_label(ref['scenario'], ref['case'])}\n{label} (eps_a = {abs(100 * eps_a):.1f} %): "
+                f"{_label(ref['scenario'], ref['case'])}\n"
+                f"{label} (eps_a = {abs(100 * eps_a):.1f} %): "
                 f"a = {fab['a']:.3f}, Z_m = {fab['coordination_mechanical']:.2f}",
                 fontsize=7,
             )

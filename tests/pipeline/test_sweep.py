@@ -145,3 +145,16 @@ def test_quick_sweep_end_to_end(tmp_path):
         "biaxial_strain_map_walls_v0.05",
     ):
         assert (results / "figures" / f"{name}.png").stat().st_size > 10_000
+
+
+def test_size_effect_target_dry_run(tmp_path):
+    out = _dry(tmp_path, "size_effect")
+    jobs = _jobs(out)
+    config = load_config("config.yaml")
+    seeds = len(config["size_effect"]["seeds"])
+    # the large specimens get their own chain; the study's specimens are the base
+    for rule in ("size_specimen", "size_compact", "size_biaxial_run"):
+        assert jobs[rule] == seeds, jobs
+    assert jobs["biaxial_run"] == seeds and jobs["size_effect_table"] == 1
+    n_large = 4 * config["specimen"]["n"]
+    assert f"size/n{n_large}/biaxial/walls/v0.01/seed0.zarr" in out
