@@ -5,12 +5,23 @@ from pipeline.lab import size as _size
 
 
 def _check_envelope():
+    """Cross-field checks of the envelope block; a clear error before any job."""
     env = config["envelope"]
+    errors = []
     if not any(abs(float(env["map_pressure"]) - float(p)) <= 1e-9 for p in env["pressures"]):
-        raise ValueError(
-            f"invalid config:\n  envelope.map_pressure = {env['map_pressure']} N/m is not one of "
+        errors.append(
+            f"envelope.map_pressure = {env['map_pressure']} N/m is not one of "
             f"envelope.pressures {env['pressures']}"
         )
+    try:
+        _sweep.snapshot_strains(
+            float(env["snapshot_strain_step"]), float(config["biaxial"]["max_axial_strain"])
+        )
+        _sweep.sweep_cases(config)
+    except ValueError as err:
+        errors.append(str(err))
+    if errors:
+        raise ValueError("invalid config:\n  " + "\n  ".join(errors))
 
 
 def envelope_figure_names():

@@ -158,3 +158,15 @@ def test_size_effect_target_dry_run(tmp_path):
     assert jobs["biaxial_run"] == seeds and jobs["size_effect_table"] == 1
     n_large = 4 * config["specimen"]["n"]
     assert f"size/n{n_large}/biaxial/walls/v0.01/seed0.zarr" in out
+
+
+def test_snapshot_step_beyond_the_shear_is_refused_before_any_job(tmp_path):
+    from workflow_helpers import snakemake
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("envelope:\n  snapshot_strain_step: 0.3\n")
+    res = snakemake(
+        "-n", "--nolock", "--configfile", str(bad), "--config", f"results_dir={tmp_path}"
+    )
+    assert res.returncode != 0
+    assert "envelope.snapshot_strain_step = 0.3" in res.stdout + res.stderr
