@@ -113,8 +113,13 @@ def critical_state_figure(
             label=f"CSL: e = {overall['Gamma']:.4f} - {overall['lambda']:.4f} ln(p / 1 kN/m)",
         )
     bx.axhline(overall["M"], color="k", lw=1, label=f"M = {overall['M']:.3f}")
-    ax.set_xscale("log")
-    bx.set_xscale("log")
+    from matplotlib.ticker import FormatStrFormatter
+
+    for axis in (ax, bx):
+        axis.set_xscale("log")
+        # plain numbers on the log axis (kN/m), not powers of ten
+        axis.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.xaxis.set_minor_formatter(FormatStrFormatter("%g"))
     ax.set_xlabel("mean stress p (kN/m)")
     ax.set_ylabel("void ratio e = (1 - phi_A) / phi_A")
     ax.set_title("open: start of shear, filled: end of shear", fontsize=9)
