@@ -1,7 +1,7 @@
 # The biaxial test as a lab (STUDY section 10): a pressure sweep on chosen compacted specimens,
 # then the failure envelope, critical state, fabric and shear bands. Target `envelope`; not part
 # of `all` (README, "Element tests"). Stores: results/envelope/p{p}/{scenario}/{case}/seed{seed}.zarr
-# Helpers: lab_helpers.smk.
+# Functions and checks: lab_common.smk.
 
 if "envelope" in config:
 

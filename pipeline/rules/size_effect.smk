@@ -1,6 +1,6 @@
 # Size effect (STUDY section 10): the seed spread of the peak friction angle of the biaxial test
 # at the study's N and at size_effect.factor x N (box x sqrt(factor)). Target `size_effect`;
-# not part of `all`. Files of the large specimens: results/size/n<N>/... Helpers: lab_helpers.smk.
+# not part of `all`. Files of the large specimens: results/size/n<N>/... Functions: lab_common.smk.
 
 if "size_effect" in config:
 

@@ -1,4 +1,4 @@
-# Helpers of the element-test rules (envelope.smk, size_effect.smk): the config blocks
+# Functions of the element-test rules (envelope.smk, size_effect.smk): the config blocks
 # envelope and size_effect resolved to cases, paths and params. Library: pipeline/lab/.
 from pipeline.lab import sweep as _sweep
 from pipeline.lab import size as _size
