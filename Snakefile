@@ -25,6 +25,8 @@ include: "pipeline/rules/specimen.smk"
 include: "pipeline/rules/compaction.smk"
 include: "pipeline/rules/biaxial.smk"
 include: "pipeline/rules/analysis.smk"
+include: "pipeline/rules/envelope.smk"
+include: "pipeline/rules/size_effect.smk"
 include: "pipeline/rules/numerics.smk"
 include: "pipeline/rules/outputs.smk"
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-import zarr
 
 from .metadata import SERIES_COORDS, series_metadata, state_metadata
+from .store import open_run
 
 
 def _has_dimension_names(group) -> bool:
@@ -36,7 +36,7 @@ def _dataset(group, series: bool) -> xr.Dataset:
 
 
 def _open(path, group: str) -> xr.Dataset:
-    root = zarr.open_group(str(path), mode="r")
+    root = open_run(path)
     node = root[group] if group else root
     if _has_dimension_names(node):
         try:
@@ -61,7 +61,7 @@ def open_state(path, group: str = "final") -> xr.Dataset:
 
 def snapshot_groups(path) -> list[str]:
     """Group paths of a run store's snapshots in the order they were taken (by step)."""
-    root = zarr.open_group(str(path), mode="r")
+    root = open_run(path)
     if "snapshots" not in root:
         return []
     keyed = [(int(g.attrs.get("step", 0)), int(k), k) for k, g in root["snapshots"].groups()]
@@ -70,4 +70,4 @@ def snapshot_groups(path) -> list[str]:
 
 def run_attrs(path) -> dict:
     """Root attributes of a store (scene, status, stages, time steps ...)."""
-    return dict(zarr.open_group(str(path), mode="r").attrs)
+    return dict(open_run(path).attrs)
