@@ -24,10 +24,11 @@ from math import comb
 
 import numpy as np
 
+from .kernels import integrators
 from .kernels.neighbours import build_neighbour_list
 from .kernels.spectrum import gershgorin_bound, packing_triplets
 
-GEAR_ALPHA = (3.0 / 16.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0)
+GEAR_ALPHA = tuple(float(a) for a in integrators.GEAR_ALPHA)  # the solver's corrector
 # below this many moving degrees of freedom the dense solver is used (ARPACK needs more
 # unknowns than eigenvalues asked for and is slower on tiny matrices anyway)
 DENSE_BELOW = 64

@@ -11,11 +11,11 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from math import comb
 
 import numpy as np
 
 from solver.scene import membrane_properties
+from solver.spectrum import step_matrix
 
 INTEGRATORS = {
     "verlet": {"name": "verlet"},
@@ -28,8 +28,6 @@ INTEGRATOR_NAMES = {
     "gear5_316": "Gear-5, alpha0 = 3/16",
     "gear5_320": "Gear-5, alpha0 = 3/20",
 }
-
-GEAR_ALPHA = (3.0 / 16.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0)
 
 
 def integrator_scene(label: str) -> dict:
@@ -126,51 +124,11 @@ def oblique_wall_impact(
     }
 
 
-def verlet_matrix(h, zeta: float) -> np.ndarray:
-    """One-step map of the solver's velocity Verlet for x'' = -w^2 x - 2 zeta w v.
-
-    State (x, v dt, a dt^2); h = w dt (a number or an array: the maps stacked, [..., 3, 3]).
-    The damping force is evaluated at v(t) + a(t) dt (``eval_velocity``), as in
-    ``solver.kernels.integrators.verlet_predict``.
-    """
-    h = np.asarray(h, float)
-    m = np.zeros(h.shape + (3, 3))
-    for k in range(3):
-        x, v, a = np.eye(3)[k]
-        v_half = v + 0.5 * a
-        x_new = x + v_half
-        e = v_half + 0.5 * a
-        a_new = -h * h * x_new - 2.0 * zeta * h * e
-        m[..., 0, k] = x_new
-        m[..., 1, k] = v_half + 0.5 * a_new
-        m[..., 2, k] = a_new
-    return m
-
-
-def gear_matrix(h, zeta: float, alpha0: float = 3.0 / 16.0) -> np.ndarray:
-    """One-step map of the solver's six-value Gear predictor-corrector for the damped
-    oscillator (scaled derivatives r_k = dt^k x^(k) / k!; forces at the predicted r0, r1);
-    ``h`` a number or an array (maps stacked, [..., 6, 6])."""
-    h = np.asarray(h, float)
-    alpha = np.array(GEAR_ALPHA)
-    alpha[0] = alpha0
-    pascal = np.array([[comb(j, i) if j >= i else 0 for j in range(6)] for i in range(6)], float)
-    c = np.zeros(h.shape + (6,))
-    c[..., 0] = -0.5 * h * h
-    c[..., 1] = -zeta * h
-    c[..., 2] = -1.0
-    corrector = np.eye(6) + alpha[:, None] * c[..., None, :]
-    return corrector @ pascal
-
-
 def spectral_radius(integrator: str, h, zeta: float):
     """Largest |eigenvalue| of the one-step map of ``integrator`` (a label) at h = w dt
     (a number, or an array of them)."""
     spec = integrator_scene(integrator)
-    if spec["name"] == "verlet":
-        m = verlet_matrix(h, zeta)
-    else:
-        m = gear_matrix(h, zeta, spec["alpha0"])
+    m = step_matrix(spec["name"], h, zeta, spec.get("alpha0", 3.0 / 16.0))
     rho = np.max(np.abs(np.linalg.eigvals(m)), axis=-1)
     return float(rho) if np.ndim(rho) == 0 else rho
 

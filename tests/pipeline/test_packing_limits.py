@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 from workflow_helpers import load_config
 
-from pipeline import numerics as nm
 from pipeline.numerics.packing import add_packing_limits, grid_steps_off
+from pipeline.numerics.stability import run_case, stability_limits
+from pipeline.numerics.writers import write_stability
 
 
 def test_grid_steps_off_counts_grid_intervals_from_the_measured_bracket():
@@ -40,13 +41,13 @@ def small_map(tmp_path_factory):
         }
     )
     st["cases"] = [{"name": "baseline"}]
-    cells = nm.run_case(config, "baseline", str(tmp / "baseline"))
+    cells = run_case(config, "baseline", str(tmp / "baseline"))
     cells.to_csv(tmp / "cells.csv", index=False)
     outputs = {
         name: str(tmp / f"{name}.{ext}")
         for name, ext in (("map", "csv"), ("limits", "csv"), ("figure", "png"), ("check", "json"))
     }
-    nm.write_stability([str(tmp / "cells.csv")], outputs, dpi=50)
+    write_stability([str(tmp / "cells.csv")], outputs, dpi=50)
     return cells, pd.read_csv(outputs["limits"]), outputs
 
 
@@ -89,6 +90,6 @@ def test_packing_limits_need_a_stable_cell():
             "dt_c": [1e-5, 1e-5],
         }
     )
-    limits = add_packing_limits(nm.stability_limits(cells), cells)
+    limits = add_packing_limits(stability_limits(cells), cells)
     assert math.isnan(limits["packing_limit"].iloc[0])
     assert not limits["packing_predicts"].iloc[0]

@@ -175,16 +175,15 @@ def test_bound_never_below_eigenvalue_with_membranes():
 def test_integrator_limits():
     """Verlet is stable up to w dt = 2 undamped, Gear-5 (3/16) up to about 0.31; damping
     lowers both; the maps are those of the stability map's theory."""
-    from pipeline import numerics
+    from pipeline.numerics import theory
 
     assert stable_omega_dt("verlet", 0.0) == pytest.approx(2.0, abs=1e-6)
     assert 0.30 < stable_omega_dt("gear5", 0.0) < 0.32
     assert stable_omega_dt("verlet", 0.5) < 2.0
     h = np.array([0.1, 0.7, 1.9])
-    np.testing.assert_array_equal(step_matrix("verlet", h, 0.3), numerics.verlet_matrix(h, 0.3))
-    np.testing.assert_array_equal(
-        step_matrix("gear5", h, 0.3, 0.15), numerics.gear_matrix(h, 0.3, 0.15)
-    )
+    for label, name, alpha0 in (("verlet", "verlet", 3 / 16), ("gear5_320", "gear5", 0.15)):
+        rho = np.max(np.abs(np.linalg.eigvals(step_matrix(name, h, 0.3, alpha0))), axis=-1)
+        np.testing.assert_array_equal(theory.spectral_radius(label, h, 0.3), rho)
     with pytest.raises(ValueError, match="integrator"):
         step_matrix("euler", h, 0.0)
 
