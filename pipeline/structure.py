@@ -229,9 +229,21 @@ def fabric_tensor(x, y, kind, contact_i, contact_j, contact_normal_force) -> np.
     ci, cj = ci[keep], cj[keep]
     if ci.size == 0:
         return np.full((2, 2), np.nan)
-    n = np.column_stack([x[cj] - x[ci], y[cj] - y[ci]])
-    n /= np.linalg.norm(n, axis=1)[:, None]
-    return n.T @ n / n.shape[0]
+    return normal_fabric_tensor(x[cj] - x[ci], y[cj] - y[ci])
+
+
+def normal_fabric_tensor(nx: np.ndarray, ny: np.ndarray) -> np.ndarray:
+    """F_ij = <n_i n_j> (2 x 2, trace 1) of contact normals (nx, ny), normalised here; a
+    normal and its opposite count alike."""
+    nx = np.asarray(nx, dtype=float)
+    ny = np.asarray(ny, dtype=float)
+    if nx.size == 0:
+        raise ValueError("the fabric tensor needs at least one contact normal")
+    norm = np.hypot(nx, ny)
+    if np.any(norm == 0):
+        raise ValueError("a contact normal has zero length")
+    nx, ny = nx / norm, ny / norm
+    return np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
 
 
 def fabric_anisotropy(fabric: np.ndarray) -> tuple[float, float]:

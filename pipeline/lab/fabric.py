@@ -17,27 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def fabric_tensor(nx: np.ndarray, ny: np.ndarray) -> np.ndarray:
-    """F_ij = <n_i n_j> (2x2, trace 1) of unit normals (nx, ny); normals are normalised."""
-    nx = np.asarray(nx, dtype=float)
-    ny = np.asarray(ny, dtype=float)
-    if nx.size == 0:
-        raise ValueError("the fabric tensor needs at least one contact normal")
-    norm = np.hypot(nx, ny)
-    if np.any(norm == 0):
-        raise ValueError("a contact normal has zero length")
-    nx, ny = nx / norm, ny / norm
-    return np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
-
-
-def anisotropy(tensor: np.ndarray) -> tuple[float, float]:
-    """(a = 2 (F_1 - F_2), theta_a in degrees [0, 180) of the major principal direction)."""
-    tensor = np.asarray(tensor, dtype=float)
-    values, vectors = np.linalg.eigh(tensor)
-    major = vectors[:, 1]
-    theta = float(np.degrees(np.arctan2(major[1], major[0]))) % 180.0
-    return float(2.0 * (values[1] - values[0])), theta
+from pipeline.structure import fabric_anisotropy, normal_fabric_tensor
 
 
 def load_bearing(
@@ -113,8 +93,8 @@ def contact_fabric(snapshot: dict) -> dict:
         return out
     nx = x[ci[pair]] - x[cj[pair]]
     ny = y[ci[pair]] - y[cj[pair]]
-    tensor = fabric_tensor(nx, ny)
-    a, theta = anisotropy(tensor)
+    tensor = normal_fabric_tensor(nx, ny)
+    a, theta = fabric_anisotropy(tensor)
     out.update(a=a, theta_a_deg=theta, F_xx=tensor[0, 0], F_yy=tensor[1, 1], F_xy=tensor[0, 1])
     out["normal_angles"] = np.arctan2(ny, nx) % np.pi
     return out

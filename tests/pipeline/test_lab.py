@@ -80,13 +80,13 @@ def test_void_ratio_and_end_state():
 def test_fabric_of_known_normals():
     # isotropic: evenly spread directions give F = I/2, a = 0
     t = np.linspace(0, np.pi, 180, endpoint=False)
-    tensor = fabric.fabric_tensor(np.cos(t), np.sin(t))
+    tensor = fabric.normal_fabric_tensor(np.cos(t), np.sin(t))
     np.testing.assert_allclose(tensor, 0.5 * np.eye(2), atol=1e-12)
     # all normals at 30 degrees (either sign): F = n n, a = 2, theta_a = 30
     n = np.array([np.cos(np.radians(30)), np.sin(np.radians(30))])
-    tensor = fabric.fabric_tensor(np.array([n[0], -n[0]]), np.array([n[1], -n[1]]))
+    tensor = fabric.normal_fabric_tensor(np.array([n[0], -n[0]]), np.array([n[1], -n[1]]))
     np.testing.assert_allclose(tensor, np.outer(n, n), atol=1e-12)
-    a, theta = fabric.anisotropy(tensor)
+    a, theta = fabric.fabric_anisotropy(tensor)
     assert a == pytest.approx(2.0) and theta == pytest.approx(30.0)
     # normals weighted by E(theta) = (1 + a cos 2(theta - theta_a)) / 2 pi: exact quadrature
     a0, theta0 = 0.3, 100.0
@@ -94,7 +94,7 @@ def test_fabric_of_known_normals():
     w = fabric.normal_density(t, a0, theta0) * 2 * np.pi
     reps = np.round(w * 1000).astype(int)  # integer counts proportional to the density
     tt = np.repeat(t, reps)
-    a, theta = fabric.anisotropy(fabric.fabric_tensor(np.cos(tt), np.sin(tt)))
+    a, theta = fabric.fabric_anisotropy(fabric.normal_fabric_tensor(np.cos(tt), np.sin(tt)))
     assert a == pytest.approx(a0, abs=2e-3)
     assert theta == pytest.approx(theta0, abs=0.2)
     centres, density = fabric.rose(tt % np.pi, bins=72)
