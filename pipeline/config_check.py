@@ -20,8 +20,19 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
 
-from solver.inputs import InputFileError, nonfinite_messages, parse_yaml_value, read_input_file
+from pipeline import scenarios, targets
+from solver.grading import parse_grading
+from solver.inputs import (
+    InputFileError,
+    SceneError,
+    nonfinite_messages,
+    parse_yaml_value,
+    read_input_file,
+)
+from solver.validation import prepare_scene
 
 SIDES = ("left", "right", "bottom", "top")
 
@@ -93,7 +104,6 @@ def config_source(label: str, message: str) -> str:
 def standin_particles(config: dict) -> dict:
     """One grain of the grading's smallest radius at the box centre: what sets dt_c and the
     membrane spacing limit of every scene of the study."""
-    from solver.grading import parse_grading
 
     r_min = float(parse_grading(config["specimen"].get("grading")).radius_range[0])
     box = config["specimen"]["box"]
@@ -112,8 +122,6 @@ def standin_particles(config: dict) -> dict:
 def study_scenes(config: dict):
     """(label, scene) of every compaction and biaxial scene of the study, for the first seed,
     built from the config (the biaxial ones on a stand-in compacted state)."""
-    from pipeline import scenarios, targets
-    from solver.grading import parse_grading
 
     seed = int(config["seeds"][0])
     box = config["specimen"]["box"]
@@ -145,11 +153,47 @@ def study_scenes(config: dict):
         )
 
 
+def cross_field_errors(config: dict) -> list[str]:
+    """What the schema cannot express: the box, the seeds that figures and compared wall
+    models name, the reference case, the network snapshot among the recorded ones, holds
+    with max_time >= min_time, the biaxial tests' wall speeds among the compacted ones."""
+    errors = []
+    seeds = [int(s) for s in config["seeds"]]
+    box = config["specimen"]["box"]
+    if not (box["right"] > box["left"] and box["top"] > box["bottom"]):
+        errors.append("specimen.box: need right > left and top > bottom")
+    if int(config["figures"]["seed"]) not in seeds:
+        errors.append(f"figures.seed = {config['figures']['seed']} is not one of seeds {seeds}")
+    try:
+        targets.reference_case(config)
+    except ValueError as err:
+        errors.append(str(err))
+    want = float(config["figures"]["network_displacement"])
+    if not any(abs(want - float(u)) <= 1e-12 for u in config["record"]["snapshot_displacements"]):
+        errors.append(
+            f"figures.network_displacement = {want} m is not one of "
+            f"record.snapshot_displacements {config['record']['snapshot_displacements']}"
+        )
+    for name in ("membrane", "combined"):
+        hold = config["scenarios"][name]["hold"]
+        if hold["max_time"] < hold["min_time"]:
+            errors.append(f"scenarios.{name}.hold: max_time < min_time")
+    hold = config["biaxial"]["isotropic_hold"]
+    if hold["max_time"] < hold["min_time"]:
+        errors.append("biaxial.isotropic_hold: max_time < min_time")
+    speeds = config["scenarios"]["walls"]["speeds"]
+    for v in config["biaxial"].get("walls_speeds") or []:
+        if not any(abs(float(v) - float(s)) <= 1e-12 for s in speeds):
+            errors.append(f"biaxial.walls_speeds: {v} m/s is not one of scenarios.walls.speeds")
+    for seed in config["scenarios"].get("wall_model", {}).get("compare_seeds", []):
+        if int(seed) not in seeds:
+            errors.append(f"scenarios.wall_model.compare_seeds: {seed} is not one of seeds {seeds}")
+    return errors
+
+
 def check_values(config: dict) -> None:
     """ConfigError listing every non-finite number of the config and every study scene the
     solver refuses (with the scene's label)."""
-    from solver.inputs import SceneError
-    from solver.validation import prepare_scene
 
     errors = nonfinite_messages(config, "config")
     if not errors:
@@ -175,7 +219,6 @@ def exit_on_error(check, *args):
     """Run ``check(*args)``; on a ConfigError (or Snakemake's schema WorkflowError) end the
     process with the message alone: a config mistake is not a program error, so no
     traceback."""
-    from snakemake.exceptions import WorkflowError
 
     try:
         return check(*args)
@@ -186,10 +229,12 @@ def exit_on_error(check, *args):
 def check_config(config: dict, overrides, schema: str) -> dict:
     """Everything after the files are read: ``--config`` values re-read as YAML, the schema
     (Snakemake's validate), finite numbers, the study's scenes through the solver."""
-    from snakemake.utils import validate
 
     coerce_command_line(config, overrides)
     validate(config, schema)
+    errors = cross_field_errors(config)
+    if errors:
+        raise ConfigError("invalid config:\n  " + "\n  ".join(errors))
     check_values(config)
     return config
 

@@ -1,7 +1,7 @@
 # Helpers shared by the rules: paths, target lists, params and resources from the config,
 # then those of the numerics studies (last section). The logic lives in pipeline/targets.py,
 # pipeline/scenarios.py and pipeline/numerics/; these are thin adapters.
-from pipeline import animation, config_check, scenarios, targets
+from pipeline import animation, scenarios, targets
 from pipeline.numerics import accuracy as numerics_accuracy
 from pipeline.numerics import stability as numerics_stability
 from pipeline.numerics import study as numerics_study
@@ -15,48 +15,6 @@ wildcard_constraints:
     scenario="walls|membrane|combined",
     case=r"[vp][0-9.e+-]+(_servo|_pressure)?",
     seed=r"\d+",
-
-
-def _check_config():
-    """Cross-field checks the schema cannot express; a clear error before any job."""
-    errors = []
-    box = config["specimen"]["box"]
-    if not (box["right"] > box["left"] and box["top"] > box["bottom"]):
-        errors.append("specimen.box: need right > left and top > bottom")
-    if int(config["figures"]["seed"]) not in SEEDS:
-        errors.append(f"figures.seed = {config['figures']['seed']} is not one of seeds {SEEDS}")
-    try:
-        targets.reference_case(config)
-    except ValueError as err:
-        errors.append(str(err))
-    want = float(config["figures"]["network_displacement"])
-    if not any(abs(want - float(u)) <= 1e-12 for u in config["record"]["snapshot_displacements"]):
-        errors.append(
-            f"figures.network_displacement = {want} m is not one of "
-            f"record.snapshot_displacements {config['record']['snapshot_displacements']}"
-        )
-    for name in ("membrane", "combined"):
-        hold = config["scenarios"][name]["hold"]
-        if hold["max_time"] < hold["min_time"]:
-            errors.append(f"scenarios.{name}.hold: max_time < min_time")
-    hold = config["biaxial"]["isotropic_hold"]
-    if hold["max_time"] < hold["min_time"]:
-        errors.append("biaxial.isotropic_hold: max_time < min_time")
-    for v in config["biaxial"].get("walls_speeds") or []:
-        if not any(abs(float(v) - float(s)) <= 1e-12 for s in config["scenarios"]["walls"]["speeds"]):
-            errors.append(f"biaxial.walls_speeds: {v} m/s is not one of scenarios.walls.speeds")
-    for seed in config["scenarios"].get("wall_model", {}).get("compare_seeds", []):
-        if int(seed) not in SEEDS:
-            errors.append(f"scenarios.wall_model.compare_seeds: {seed} is not one of seeds {SEEDS}")
-    if errors:
-        config_check.exit_on_error(_raise_config_error, errors)
-
-
-def _raise_config_error(errors):
-    raise config_check.ConfigError("invalid config:\n  " + "\n  ".join(errors))
-
-
-_check_config()
 
 
 # ---- target lists ---------------------------------------------------------------------------
