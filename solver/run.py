@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from . import __version__
+from . import growth as radius_growth
 from .kernels import diagnostics
 from .kernels.neighbours import (
     build_neighbour_list,
@@ -185,6 +186,8 @@ class Simulation:
         self.energy0 = None
         self.wall_seconds = 0.0
         self.stop_reason = None
+        self.growth_done = False  # a growth stage's target reached (solver/growth.py)
+        self.radius_max_build = 0.0
         self._pressure_table = (np.zeros(1), np.zeros(1))
         # energies below this are round-off for the guard: a millionth of the energy of a
         # contact compressed by the smallest radius
@@ -290,12 +293,14 @@ class Simulation:
                     [old_start, np.full(self.n + 1 - old_start.shape[0], old_start[-1])]
                 )
             old = (old_start, self.neighbours.neighbour, self.neighbours.spring)
+        skin = radius_growth.build_skin(self)
         start, neighbour, spring = build_neighbour_list(
-            p.position[:, :2], p.radius, p.kind, self.skin, *old
+            p.position[:, :2], p.radius, p.kind, skin, *old
         )
         candidates, candidate_start = build_wall_candidates(
-            p.position[:, :2], p.radius, self.walls.position, self.walls.active, self.skin
+            p.position[:, :2], p.radius, self.walls.position, self.walls.active, skin
         )
+        self.radius_max_build = float(p.radius.max())
         # the last forces travel with their pairs: the tangential one enters the next step's
         # dissipation, the normal one the records
         if self.neighbours is not None:
@@ -369,6 +374,7 @@ class Simulation:
             self.stage_start_time = float(self.accumulators[2])
             self.stage_ke_peak = 0.0
             self.stage_height0 = float(self.walls.position[3] - self.walls.position[2])
+            self.growth_done = False
         joined = []  # walls that become pressure walls with this stage
         for side, wall in stage.get("walls", {}).items():
             k = SIDES.index(side)
@@ -543,6 +549,14 @@ class Simulation:
             height = self.walls.position[3] - self.walls.position[2]
             if (self.stage_height0 - height) / self.stage_height0 >= stop["axial_strain"]:
                 return "axial_strain"
+        if "area_fraction" in stop and (
+            self.growth_done or record["area_fraction"] >= stop["area_fraction"]
+        ):
+            return "area_fraction"
+        if "mean_wall_stress" in stop and (
+            self.growth_done or radius_growth.mean_wall_stress(self) >= stop["mean_wall_stress"]
+        ):
+            return "mean_wall_stress"
         if "kinetic_energy_fraction" in stop and stage_time >= stop.get("min_time", 0.0) - eps:
             ke = record["kinetic_relative"]
             peak = self.stage_ke_peak
@@ -722,6 +736,8 @@ class Simulation:
             "snapshot_count": self.store.snapshot_count() if self.store else 0,
             "wall_seconds": float(self.wall_seconds),
             "rebuilds": int(getattr(self, "rebuilds", 0)),
+            "growth_done": bool(self.growth_done),
+            "radius_max_build": float(self.radius_max_build),
         }
         return arrays, attrs
 
@@ -747,11 +763,20 @@ class Simulation:
         self.rest_length = self.membranes.rest_length
         self.wall_seconds = attrs["wall_seconds"]
         self.rebuilds = attrs.get("rebuilds", 0)
+        self.growth_done = attrs.get("growth_done", False)
+        self.radius_max_build = attrs.get("radius_max_build", float(self.particles.radius.max()))
         self._begin_stage(attrs["stage_index"], fresh=False)
 
     # -- the loop -----------------------------------------------------------------------
     def advance(self, n_steps):
-        """Advance ``n_steps`` steps, rebuilding the neighbour list when the kernel asks."""
+        """Advance ``n_steps`` steps, rebuilding the neighbour list when the kernel asks
+        (and growing the radii in a growth stage: solver/growth.py)."""
+        if radius_growth.stage_growth(self) is not None:
+            radius_growth.advance_growing(self, n_steps, self._advance_steps)
+        else:
+            self._advance_steps(n_steps)
+
+    def _advance_steps(self, n_steps):
         mid = False
         remaining = n_steps
         control = self._control()

@@ -156,11 +156,19 @@ def load_scene(scene):
                 "kinetic_energy_threshold",
                 "axial_strain",
                 "max_time",
+                "area_fraction",
+                "mean_wall_stress",
             )
         ):
             raise SceneError(
                 f"scene field 'stages.{k}.stop': give displacement, time, axial_strain, "
-                "kinetic_energy_fraction, kinetic_energy_threshold or max_time"
+                "kinetic_energy_fraction, kinetic_energy_threshold, max_time, area_fraction "
+                "or mean_wall_stress"
+            )
+        if "growth" in stage and not any(key in stop for key in ("time", "max_time")):
+            raise SceneError(
+                f"scene field 'stages.{k}.stop': a growth stage needs time or max_time as well "
+                "(a limit if its area_fraction or mean_wall_stress is never reached)"
             )
         if "displacement" in stop:
             stop.setdefault("wall", "bottom")
