@@ -29,3 +29,15 @@ rule all:
 rule study:
     input:
         all_targets(),
+
+
+# the preparation study (separate target `preparation`; README)
+include: "pipeline/rules/preparation.smk"
+
+
+if PREP.get("default_target"):  # config/preparation.yaml: this study alone by default
+
+    rule preparation_default:
+        default_target: True
+        input:
+            rules.preparation.input,

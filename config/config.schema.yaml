@@ -272,6 +272,9 @@ properties:
       aggregate: {$ref: "#/$defs/rule_resources"}
       figures: {$ref: "#/$defs/rule_resources"}
 
+  preparation:                  # the preparation study: config/preparation.schema.yaml
+    type: object
+
   numerics_study:
     description: >
       integrator accuracy (rule accuracy) and stability (rule stability); docs/numerics.md.

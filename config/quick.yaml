@@ -139,3 +139,19 @@ numerics_study:
     accuracy: {threads: 1, mem_mb: 1000, runtime: 10}
     stability_case: {threads: 1, mem_mb: 1000, runtime: 10}
     stability: {threads: 1, mem_mb: 1000, runtime: 10}
+
+preparation:                  # the preparation study, small: snakemake --configfile config/quick.yaml preparation
+  recipes: [radius_expansion, refd, deposition, ucm_linear, ucm_nonlinear, walls]
+  targets: {medium: 0.815}
+  seeds: [0]
+  tolerance: 0.005
+  max_tries: 3
+  rest: {kinetic_energy_fraction: 1.0e-3, min_time: 0.005, max_time: 0.05}
+  radius_expansion: {start_area_fraction: 0.55, inertial_number: 5.0e-3, every_steps: 10,
+                     control_range: [0.60, 0.86]}
+  refd: {friction_steps: [0.2, 0.1, 0.05, 0.0]}
+  deposition: {gravity: 9.81, column_area_fraction: 0.4, first_friction: 0.5}
+  ucm: {layers: 3, undercompaction: 0.15, nonlinear_exponent: 2.0, layer_area_fraction: 0.5,
+        plate_speed: 0.1, control_range: [0.60, 0.86]}
+  paper: {walls_speed: 0.05}
+  figures: {label: medium}

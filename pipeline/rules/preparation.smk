@@ -1,0 +1,124 @@
+# The preparation study (STUDY section 9): every recipe x target density x seed prepared to
+# rest under p, then the same isotropic stage and biaxial test; tables and figures.
+#   results/preparation/prepared/{recipe}/{label}/seed{seed}.zarr (+ .json summary)
+#   results/preparation/biaxial/{recipe}/{label}/seed{seed}.zarr
+#   results/tables/preparation_*.csv, results/figures/preparation_*.png
+# Not in rule `all`: the full study (config/preparation.yaml) takes hours on 2 cores; with
+# preparation.default_target: true (that file) it is the default target instead (Snakefile).
+from pipeline import preparation_study
+from pipeline.recipes import RECIPES as PREP_RECIPES
+
+PREP = config.get("preparation") or {}
+if PREP:
+    preparation_study.validate_block(config)
+
+
+wildcard_constraints:
+    recipe="|".join(PREP_RECIPES),
+    label=r"[a-z0-9_]+",
+
+
+def prep_params(wildcards):
+    return preparation_study.config_blocks(config)
+
+
+def prep_target(wildcards):
+    return preparation_study.target_of(config, wildcards.recipe, wildcards.label)
+
+
+def prep_resource(name, key, default):
+    return PREP.get("resources", {}).get(name, {}).get(key, default)
+
+
+rule preparation_prepare:
+    input:
+        specimen=f"{R}/specimens/seed{{seed}}.zarr",
+    output:
+        store=directory(f"{R}/preparation/prepared/{{recipe}}/{{label}}/seed{{seed}}.zarr"),
+        summary=f"{R}/preparation/prepared/{{recipe}}/{{label}}/seed{{seed}}.json",
+    log:
+        f"{R}/logs/preparation/prepare/{{recipe}}/{{label}}/seed{{seed}}.log",
+    benchmark:
+        f"{R}/benchmarks/preparation/prepare/{{recipe}}/{{label}}/seed{{seed}}.tsv"
+    params:
+        config=prep_params,
+        target=prep_target,
+        work=f"{R}/preparation/work/{{recipe}}/{{label}}/seed{{seed}}",
+    threads: 1
+    resources:
+        mem_mb=prep_resource("prepare", "mem_mb", 4000),
+        runtime=prep_resource("prepare", "runtime", 1440),
+    script:
+        "../scripts/preparation_prepare.py"
+
+
+rule preparation_biaxial:
+    input:
+        prepared=f"{R}/preparation/prepared/{{recipe}}/{{label}}/seed{{seed}}.zarr",
+    output:
+        store=directory(f"{R}/preparation/biaxial/{{recipe}}/{{label}}/seed{{seed}}.zarr"),
+        scene=f"{R}/scenes/preparation/biaxial/{{recipe}}/{{label}}/seed{{seed}}.yaml",
+    log:
+        f"{R}/logs/preparation/biaxial/{{recipe}}/{{label}}/seed{{seed}}.log",
+    benchmark:
+        f"{R}/benchmarks/preparation/biaxial/{{recipe}}/{{label}}/seed{{seed}}.tsv"
+    params:
+        config=prep_params,
+    threads: 1
+    resources:
+        mem_mb=prep_resource("biaxial", "mem_mb", 4000),
+        runtime=prep_resource("biaxial", "runtime", 1440),
+    script:
+        "../scripts/preparation_biaxial.py"
+
+
+rule preparation_tables:
+    input:
+        summaries=preparation_study.summary_paths(config),
+        biaxial=preparation_study.biaxial_paths(config),
+    output:
+        runs=f"{R}/tables/preparation_runs.csv",
+        summary=f"{R}/tables/preparation_summary.csv",
+        profiles=f"{R}/tables/preparation_profiles.csv",
+        curves=f"{R}/tables/preparation_curves.csv",
+    log:
+        f"{R}/logs/preparation/tables.log",
+    params:
+        analysis=config["biaxial"]["analysis"],
+    threads: 1
+    script:
+        "../scripts/preparation_tables.py"
+
+
+rule preparation_figures:
+    input:
+        runs=rules.preparation_tables.output.runs,
+        profiles=rules.preparation_tables.output.profiles,
+        curves=rules.preparation_tables.output.curves,
+    output:
+        curves=f"{R}/figures/preparation_stress_strain.png",
+        peak=f"{R}/figures/preparation_phi_peak.png",
+        profiles=f"{R}/figures/preparation_density_profiles.png",
+    log:
+        f"{R}/logs/preparation/figures.log",
+    params:
+        label=PREP.get("figures", {}).get("label", "medium"),
+        dpi=config["figures"]["dpi"],
+    threads: 1
+    script:
+        "../scripts/preparation_figures.py"
+
+
+rule preparation:
+    input:
+        rules.preparation_tables.output,
+        rules.preparation_figures.output,
+
+
+for _recipe in PREP.get("recipes", []):
+
+    rule:
+        name:
+            f"preparation_{_recipe}"
+        input:
+            preparation_study.biaxial_paths(config, _recipe),
