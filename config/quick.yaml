@@ -142,7 +142,7 @@ numerics_study:
 
 preparation:                  # the preparation study, small: snakemake --configfile config/quick.yaml preparation
   recipes: [radius_expansion, refd, deposition, ucm_linear, ucm_nonlinear, walls]
-  targets: {medium: 0.815}
+  targets: {medium: 0.81}
   seeds: [0]
   tolerance: 0.005
   max_tries: 3

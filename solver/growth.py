@@ -8,8 +8,9 @@ density. Growth ends with the stage, or earlier:
 
 - ``stop.area_fraction``: the last factor is cut so that the grains' area over the enclosed
   area is exactly the target; the stage then ends at its next record;
-- ``stop.mean_wall_stress`` [N/m]: growth ends once the mean over the active walls of
-  force / loaded length reaches the target.
+- ``stop.mean_wall_stress`` [N/m]: growth pauses while the mean over the active walls of
+  force / loaded length is at or above the target, and the stage ends at the first record
+  where it is.
 
 Neighbour list: while a stage grows, lists are built with a skin of twice the scene's and
 rebuilt when the largest radius has grown by half a skin since the build; the kernels' own
@@ -71,8 +72,7 @@ def grow(sim, steps):
         return
     stop = sim.scene["stages"][sim.stage_index]["stop"]
     if "mean_wall_stress" in stop and mean_wall_stress(sim) >= stop["mean_wall_stress"]:
-        sim.growth_done = True
-        return
+        return  # paused while the walls carry the target; the stage ends at a record that does
     factor = (1.0 + growth["rate"] * sim.dt) ** steps
     if "area_fraction" in stop:
         now = area_fraction(sim)

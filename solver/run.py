@@ -553,10 +553,9 @@ class Simulation:
             self.growth_done or record["area_fraction"] >= stop["area_fraction"]
         ):
             return "area_fraction"
-        if "mean_wall_stress" in stop and (
-            self.growth_done or radius_growth.mean_wall_stress(self) >= stop["mean_wall_stress"]
-        ):
-            return "mean_wall_stress"
+        if "mean_wall_stress" in stop:
+            if radius_growth.mean_wall_stress(self) >= stop["mean_wall_stress"]:
+                return "mean_wall_stress"
         if "kinetic_energy_fraction" in stop and stage_time >= stop.get("min_time", 0.0) - eps:
             ke = record["kinetic_relative"]
             peak = self.stage_ke_peak
