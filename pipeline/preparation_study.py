@@ -19,7 +19,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from pipeline import targets
@@ -297,6 +296,3 @@ def reachable_range(runs: pd.DataFrame) -> pd.DataFrame:
     """Per recipe: the lowest and highest area fraction its runs reached."""
     g = runs.groupby("recipe")["area_fraction"]
     return pd.DataFrame({"lowest": g.min(), "highest": g.max()}).reset_index()
-
-
-

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from .kernels import diagnostics
-from .kernels.growth import grow_radii
+from .kernels.growth import grow_radii, normal_spring_energy
 from .kernels.walls import loaded_length
 
 
@@ -40,10 +40,11 @@ def build_skin(sim):
 
 
 def _energy(sim):
+    """Kinetic energy and normal contact springs (the energies growth changes), J."""
     p = sim.particles
     _, _, _, kinetic = diagnostics.kinetic_energy(p)
-    elastic = diagnostics.elastic_energy(p, sim.neighbours, sim.walls, sim.membranes, sim.material)
-    return kinetic + elastic
+    springs = normal_spring_energy(p, sim.neighbours, sim.walls, sim.material.normal_stiffness)
+    return kinetic + springs
 
 
 def area_fraction(sim):

@@ -32,3 +32,32 @@ def grow_radii(particles, factor, density, thickness):
         if r > largest:
             largest = r
     return largest
+
+
+@njit(cache=True, error_model="numpy")
+def normal_spring_energy(particles, neighbours, walls, normal_stiffness):
+    """Energy of the normal contact springs at the current radii, J: sum of k_n h^2 / 2 over
+    every listed pair and every active wall with an overlap h > 0 (also the pairs that are not
+    in contact at the last force evaluation: growth makes new overlaps)."""
+    position = particles.position
+    radius = particles.radius
+    energy = 0.0
+    for i in range(position.shape[0]):
+        for b in range(neighbours.start[i], neighbours.start[i + 1]):
+            j = neighbours.neighbour[b]
+            dx = position[i, 0] - position[j, 0]
+            dy = position[i, 1] - position[j, 1]
+            overlap = radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy)
+            if overlap > 0.0:
+                energy += 0.5 * normal_stiffness * overlap * overlap
+        for w in range(4):
+            if walls.active[w] == 0:
+                continue
+            if w < 2:
+                gap = (position[i, 0] - walls.position[w]) * (1.0 if w == 0 else -1.0)
+            else:
+                gap = (position[i, 1] - walls.position[w]) * (1.0 if w == 2 else -1.0)
+            overlap = radius[i] - gap
+            if overlap > 0.0:
+                energy += 0.5 * normal_stiffness * overlap * overlap
+    return energy
