@@ -87,6 +87,7 @@ def prepare(
                 module.INCREASING,
                 tolerance,
                 int(s["max_tries"]),
+                module.SLOPE,
             )
             if abs(trial.area_fraction - target) > tolerance:
                 status = "not_reached"

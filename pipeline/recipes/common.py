@@ -159,12 +159,14 @@ def prepare_once(recipe, config, control, seed, specimen_store, work_dir) -> Tri
     return trial
 
 
-def search(evaluate, target, bounds, first, increasing, tolerance, max_tries):
+def search(evaluate, target, bounds, first, increasing, tolerance, max_tries, slope=None):
     """Find a control value whose preparation reaches ``target`` within ``tolerance``.
 
     ``evaluate(c) -> Trial``; ``bounds`` (lo, hi) of the control; ``first``: the first value
-    tried; ``increasing``: whether the area fraction grows with the control. Tries ``first``,
-    then the bound on the side of the target (if it does not reach it either, the other bound
+    tried; ``increasing``: whether the area fraction grows with the control; ``slope``: a guess
+    of d(control)/d(area fraction), which makes the second try a step from the first towards
+    the target (kept when it brackets the target). Tries ``first``, then the bound on the side
+    of the target (if it does not reach it either, the other bound
     too, and raises :class:`TargetOutOfReach` with the range measured), then regula falsi in
     the bracket. Returns (best trial, all trials in order).
     """
@@ -188,6 +190,13 @@ def search(evaluate, target, bounds, first, increasing, tolerance, max_tries):
     t = run(first)
     if done(t):
         return t, ordered()
+    if slope is not None:
+        u = run(first + slope * (target - t.area_fraction))
+        if done(u):
+            return u, ordered()
+        if (u.area_fraction - target) * (t.area_fraction - target) < 0:
+            return _refine(run, done, best, ordered, t, u, target, max_tries, trials)
+        t = u
     below = t.area_fraction < target
     # the bound that moves the area fraction towards the target
     toward = bounds[1] if below == increasing else bounds[0]
@@ -204,7 +213,11 @@ def search(evaluate, target, bounds, first, increasing, tolerance, max_tries):
             f"{bounds[0]:g} to {bounds[1]:g} (tried {sorted(trials)})",
             ordered(),
         )
-    a, b = (t, u)
+    return _refine(run, done, best, ordered, t, u, target, max_tries, trials)
+
+
+def _refine(run, done, best, ordered, a, b, target, max_tries, trials):
+    """Regula falsi between two trials on either side of the target."""
     for _ in range(max(max_tries - len(trials), 0)):
         fa, fb = a.area_fraction - target, b.area_fraction - target
         c = (

@@ -19,6 +19,7 @@ import numpy as np
 from pipeline.recipes import common
 
 CONTROL = "preparation_friction"
+SLOPE = -10.0  # guess of d(control) / d(area fraction): the second try
 INCREASING = False
 
 

@@ -20,6 +20,7 @@ from pipeline.recipes import common
 from pipeline.scenarios import mass_median_diameter
 
 CONTROL = "growth_area_fraction"
+SLOPE = 1.0  # guess of d(control) / d(area fraction): the second try
 INCREASING = True
 
 

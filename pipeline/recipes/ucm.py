@@ -31,6 +31,7 @@ import numpy as np
 from pipeline.recipes import common
 
 CONTROL = "plate_area_fraction"
+SLOPE = 1.0  # guess of d(control) / d(area fraction): the second try
 INCREASING = True
 
 

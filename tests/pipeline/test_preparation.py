@@ -40,6 +40,17 @@ def test_search_reaches_a_target_in_reach():
     assert len(trials) == len(calls) <= 6
 
 
+def test_search_steps_by_the_slope_guess_first():
+    def evaluate(c):  # decreasing in the control, like mu_prep
+        return _trial(c, 0.83 - 0.1 * c)
+
+    best, trials = common.search(evaluate, 0.80, (0.0, 1.0), 0.9, False, 0.005, 6, slope=-10.0)
+    assert abs(best.area_fraction - 0.80) <= 0.005
+    # the second try is the step from the first, not a bound of the control
+    assert trials[1].control == pytest.approx(0.9 - 10.0 * (0.80 - 0.74))
+    assert all(t.control not in (0.0, 1.0) for t in trials)
+
+
 def test_search_says_out_of_reach_with_the_range():
     def evaluate(c):  # decreasing, between 0.78 and 0.80
         return _trial(c, 0.80 - 0.02 * c)
