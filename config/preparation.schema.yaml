@@ -50,11 +50,12 @@ properties:
   deposition:
     type: object
     additionalProperties: false
-    required: [gravity, column_area_fraction, first_friction]
+    required: [gravity, column_area_fraction, first_friction, settle_time]
     properties:
       gravity: {type: number, exclusiveMinimum: 0, maximum: 1000}
       column_area_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.6}
       first_friction: {type: number, minimum: 0, maximum: 10}
+      settle_time: {type: number, exclusiveMinimum: 0}
   ucm:
     type: object
     additionalProperties: false

@@ -29,6 +29,7 @@ preparation:
     gravity: 9.81             # m/s^2, along -y
     column_area_fraction: 0.35   # loose column the grains are rained from
     first_friction: 0.5       # mu_prep of the first try (control: mu_prep in [0, mu])
+    settle_time: 0.5          # s, the longest the settling may take after the fall time
   ucm:
     layers: 5
     undercompaction: 0.15     # U_1 of the bottom layer (Jiang et al.: 10-15 %)

@@ -150,7 +150,7 @@ preparation:                  # the preparation study, small: snakemake --config
   radius_expansion: {start_area_fraction: 0.55, inertial_number: 5.0e-3, every_steps: 10,
                      control_range: [0.60, 0.86]}
   refd: {friction_steps: [0.2, 0.1, 0.05, 0.0]}
-  deposition: {gravity: 9.81, column_area_fraction: 0.4, first_friction: 0.5}
+  deposition: {gravity: 9.81, column_area_fraction: 0.4, first_friction: 0.5, settle_time: 0.2}
   ucm: {layers: 3, undercompaction: 0.15, nonlinear_exponent: 2.0, layer_area_fraction: 0.5,
         plate_speed: 0.1, control_range: [0.60, 0.86]}
   paper: {walls_speed: 0.05}

@@ -3,10 +3,11 @@
 The specimen's grains are placed at random without overlap in a column as wide as the box
 and tall enough for the area fraction ``preparation.deposition.column_area_fraction``; under
 g along -y (in the plane of the disks) they fall and settle on the bottom wall, the side
-walls fixed, until at rest. Then the top wall is put just above the highest grain and
-servoed to p, still under gravity, until at rest; gravity is switched off in the isotropic
-stage at p that ends every recipe. The control is the friction during the fall and the
-settling, mu_prep in [0, mu]: the area fraction falls as mu_prep grows.
+walls fixed, until at rest (at the latest ``settle_time`` after the free-fall time of the
+column). Then the top wall is put just above the highest grain and servoed to p, still under
+gravity, until at rest; gravity is switched off in the isotropic stage at p that ends every
+recipe. The control is the friction during the fall and the settling, mu_prep in [0, mu]:
+the area fraction falls as mu_prep grows.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def run(config, control, seed, specimen_store, work_dir):
     deposit = {
         "name": "deposit",
         "stop": common.rest_stop(
-            config, min_time=fall, max_time=fall + float(config["preparation"]["rest"]["max_time"])
+            config, min_time=fall, max_time=fall + float(s["settle_time"])
         ),
     }
     first = common.scene(
