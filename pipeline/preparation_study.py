@@ -150,7 +150,7 @@ def _profile(summary: dict, ids: dict) -> pd.DataFrame:
     ref = RunRef(path, summary["recipe"], ids["label"], math.nan, summary["seed"])
     frame = packing.density_profile_frame(ref, -1.0)
     frame = frame[frame["state"] == "final"].drop(
-        columns=["scenario", "case", "speed", "wall_model", "state"]
+        columns=["scenario", "case", "speed", "seed", "wall_model", "state"]
     )
     for k, v in reversed(list(ids.items())):
         frame.insert(0, k, v)

@@ -205,7 +205,8 @@ def search(evaluate, target, bounds, first, increasing, tolerance, max_tries, sl
         return u, ordered()
     if (u.area_fraction < target) == below:  # the bound does not reach the target either
         other = bounds[0] if toward == bounds[1] else bounds[1]
-        run(other)
+        if done(run(other)):  # a non-monotone response can still hit it there
+            return best(), ordered()
         reached = [tr.area_fraction for tr in trials.values()]
         raise TargetOutOfReach(
             f"target area fraction {target:.4f} is out of reach: the recipe reached "
