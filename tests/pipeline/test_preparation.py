@@ -10,7 +10,7 @@ import pytest
 from preparation_helpers import make_specimen, tiny_config
 from workflow_helpers import ROOT, snakemake
 
-from pipeline.recipes import common, deposition, prepare, ucm
+from pipeline.recipes import common, deposition, prepare, prepare_to, ucm
 from pipeline.stores import read_attrs, read_group, read_series
 
 
@@ -149,7 +149,18 @@ def test_refd_reaches_its_target_and_resets_friction_before_shear(tiny, tmp_path
     config, spec, root = tiny
     mu = config["material"]["friction"]["particle_particle"]
     target = 0.79  # in reach for 60 disks (mu_prep 0.5 .. 0 gives about 0.784 .. 0.800)
-    summary = prepare(config, "refd", target, 0, spec, str(root / "refd"))
+    prepared_dir = tmp_path / "prepared" / "refd" / "medium"
+    prepared_dir.mkdir(parents=True)
+    summary = prepare_to(
+        config,
+        "refd",
+        target,
+        0,
+        spec,
+        str(root / "refd"),
+        str(prepared_dir / "seed0.zarr"),
+        str(prepared_dir / "seed0.json"),
+    )
     assert summary["status"] == "reached", summary["message"]
     assert abs(summary["area_fraction"] - target) <= config["preparation"]["tolerance"]
     frictions = [
@@ -164,11 +175,37 @@ def test_refd_reaches_its_target_and_resets_friction_before_shear(tiny, tmp_path
     # the biaxial test on it shears with the test friction
     from pipeline.preparation_study import run_biaxial
 
-    store = str(tmp_path / "biaxial.zarr")
-    run_biaxial(config, prepared, str(tmp_path / "biaxial.yaml"), store)
+    (tmp_path / "biaxial" / "refd" / "medium").mkdir(parents=True)
+    store = str(tmp_path / "biaxial" / "refd" / "medium" / "seed0.zarr")
+    run_biaxial(config, str(prepared_dir / "seed0.zarr"), str(tmp_path / "biaxial.yaml"), store)
     attrs = read_attrs(store)
     assert attrs["scene"]["material"]["friction"]["particle_particle"] == mu
     assert [s["name"] for s in attrs["stages"]] == ["isotropic", "shear"]
+    # the table row of this run
+    from pipeline.preparation_study import run_tables
+
+    tables = run_tables([str(prepared_dir / "seed0.json")], [store], config["biaxial"]["analysis"])
+    row = tables["runs"].iloc[0]
+    assert (row["recipe"], row["label"], row["seed"], row["status"]) == (
+        "refd",
+        "medium",
+        0,
+        "reached",
+    )
+    assert row["area_fraction"] == pytest.approx(summary["area_fraction"])
+    for column in (
+        "area_fraction_cv",
+        "fabric_anisotropy",
+        "coordination_number",
+        "phi_peak_deg",
+        "phi_residual_deg",
+        "psi_peak_deg",
+        "E50",
+        "preparation_wall_clock_s",
+    ):
+        assert np.isfinite(row[column]), column
+    assert 0.0 < row["phi_peak_deg"] < 60.0 and row["coordination_number"] > 2.0
+    assert len(tables["profiles"]) > 0 and len(tables["curves"]) > 0
 
 
 def test_refd_out_of_reach_says_so(tiny):
