@@ -71,11 +71,10 @@ def prepare(
         )
     else:
         module, run = SEARCHED[recipe]
-        count = [0]
 
         def evaluate(control):
-            directory = os.path.join(work_dir, f"try{count[0]}")
-            count[0] += 1
+            # named by the control value: a rerun of the job reuses exactly the same tries
+            directory = os.path.join(work_dir, f"control{control:.12g}")
             return common.prepare_once(run, config, control, seed, specimen_store, directory)
 
         try:

@@ -59,9 +59,7 @@ def run(config, control, seed, specimen_store, work_dir):
     fall = math.sqrt(2.0 * (col["top"] - col["bottom"]) / g)
     deposit = {
         "name": "deposit",
-        "stop": common.rest_stop(
-            config, min_time=fall, max_time=fall + float(s["settle_time"])
-        ),
+        "stop": common.rest_stop(config, min_time=fall, max_time=fall + float(s["settle_time"])),
     }
     first = common.scene(
         config,
