@@ -7,10 +7,10 @@
 preparation:
   default_target: true
   recipes: [radius_expansion, refd, deposition, ucm_linear, ucm_nonlinear, walls, membrane, combined]
-  targets:                    # area fraction after the isotropic stage at p (README: reachable range)
-    loose: 0.80
-    medium: 0.815
-    dense: 0.83
+  targets:                    # area fraction after the isotropic stage at p; the reachable range
+    loose: 0.815              # measured with REFD on seed 0 (README): 0.8105 (mu_prep = 0.5)
+    medium: 0.825             # to 0.8438 (mu_prep = 0)
+    dense: 0.835
   seeds: [0, 1, 2]
   tolerance: 0.005            # |reached - target| accepted
   max_tries: 4                # preparations per run while searching a recipe's control
