@@ -151,3 +151,33 @@ def test_a_growth_stage_needs_a_time_limit(dem):
     scene["stages"][0]["growth"]["rate"] = -1.0
     with pytest.raises(SceneError, match="stages.0.growth.rate"):
         load_scene(scene)
+
+
+def test_a_store_checkpointed_mid_growth_resumes_to_the_same_store(dem, tmp_path):
+    """The store path of a resume: a partial store with a checkpoint written in the middle
+    of the growth stage, continued by ``run_scene(resume=True)``, ends with the same final
+    state as a run from scratch."""
+    from pipeline.stores import read_group
+    from solver.run import run_scene
+    from solver.store import RunStore
+
+    scene = growth_scene(dem)
+    reference = tmp_path / "reference.zarr"
+    run_scene(scene, reference, resume=False)
+
+    out = tmp_path / "resumed.zarr"
+    sim = Simulation(scene)
+    store = RunStore.create(str(out) + ".partial", {"scene": sim.scene, "status": "running"})
+    sim.store = store
+    sim.start()
+    while sim.step < 3000:
+        assert sim.record_interval() is None
+    assert sim.stage_index == 0 and not sim.growth_done
+    store.flush()
+    store.write_checkpoint(*sim.checkpoint_state())
+    del sim
+    summary = run_scene(scene, out, resume=True)
+    assert summary["status"] == "completed"
+    a, b = read_group(str(reference), "final"), read_group(str(out), "final")
+    for key in ("x", "y", "radius", "vx", "vy", "omega"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
