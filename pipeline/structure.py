@@ -44,30 +44,53 @@ def voronoi_cell_areas(
     kind: np.ndarray,
     walls: list[float],
     walls_active: list[int],
+    reach: float = np.inf,
 ) -> np.ndarray:
     """Area [m^2] of each grain's (``kind == 0``) Voronoi cell, bounded by the active walls
     (lines ``walls`` = left, right, bottom, top, m) and the membrane particles (``kind == 1``);
-    NaN for the membrane particles and for a grain whose cell is not closed."""
-    from scipy.spatial import ConvexHull, Voronoi
+    NaN for the membrane particles and for a grain whose cell is not closed. ``reach`` [m]:
+    only the grains this close to a wall are mirrored across it (every grain by default; a
+    few grain diameters close the cells along the wall and save time on large packings)."""
+    from scipy.spatial import Voronoi
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     kind = np.asarray(kind)
     grains = np.nonzero(kind == 0)[0]
     points = [np.column_stack([x, y])]
+    # the images of the grains near a wall close the cells along it (qhull's time grows
+    # with the points)
     for w in range(4):
         if not walls_active[w]:
             continue
-        image = np.column_stack([x[grains], y[grains]])
+        xy = np.column_stack([x[grains], y[grains]])
+        near = _INWARD[w] * (xy[:, _AXIS[w]] - walls[w]) < reach
+        image = xy[near]
         image[:, _AXIS[w]] = 2.0 * walls[w] - image[:, _AXIS[w]]
         points.append(image)
     vor = Voronoi(np.concatenate(points))
+    # the closed cells of the grains, their vertices flattened with the owner's index
+    regions = [vor.regions[vor.point_region[i]] for i in grains]
+    closed = np.array([bool(reg) and -1 not in reg for reg in regions], dtype=bool)
+    owners = grains[closed]
+    sizes = np.array([len(reg) for reg, ok in zip(regions, closed, strict=True) if ok])
     areas = np.full(x.shape[0], np.nan)
-    for i in grains:
-        region = vor.regions[vor.point_region[i]]
-        if not region or -1 in region:
-            continue
-        areas[i] = ConvexHull(vor.vertices[region]).volume  # a Voronoi cell is convex
+    if owners.size == 0:
+        return areas
+    vertex = np.concatenate([reg for reg, ok in zip(regions, closed, strict=True) if ok])
+    owner = np.repeat(np.arange(owners.size), sizes)
+    vx, vy = vor.vertices[vertex, 0], vor.vertices[vertex, 1]
+    # a Voronoi cell is convex: its vertices in order of their angle about its centroid,
+    # then the shoelace formula cell by cell
+    cx = np.bincount(owner, weights=vx) / sizes
+    cy = np.bincount(owner, weights=vy) / sizes
+    order = np.lexsort((np.arctan2(vy - cy[owner], vx - cx[owner]), owner))
+    vx, vy = vx[order] - cx[owner], vy[order] - cy[owner]
+    start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    following = np.arange(vx.size) + 1
+    following[start + sizes - 1] = start  # each cell's last vertex closes on its first
+    cross = vx * vy[following] - vx[following] * vy
+    areas[owners] = 0.5 * np.abs(np.bincount(owner, weights=cross))
     return areas
 
 
@@ -114,16 +137,17 @@ def _enclosed_box(x, kind, walls, walls_active, radius):
 
 
 def density_profile(
-    x, y, radius, kind, walls, walls_active, bin_width: float
+    x, y, radius, kind, walls, walls_active, bin_width: float, areas=None
 ) -> dict[str, np.ndarray]:
     """Local area fraction against the distance from the nearest boundary.
 
     Returns arrays ``distance_lo``, ``distance_hi`` [m] (bins of ``bin_width`` from 0),
     ``area_fraction`` (NaN for an empty bin) and ``grains`` (grains in the bin with a closed
-    cell)."""
+    cell). ``areas``: the cells of :func:`voronoi_cell_areas`, if already computed."""
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     distance = boundary_distance(x, y, radius, kind, walls, walls_active)
     ok = (kind == 0) & np.isfinite(areas)
     edges = np.arange(0.0, float(np.max(distance[ok])) + bin_width, bin_width)
@@ -145,14 +169,16 @@ def density_profile(
 
 
 def layer_area_fractions(
-    x, y, radius, kind, walls, walls_active, boundary_width: float, interior_from: float
+    x, y, radius, kind, walls, walls_active, boundary_width: float, interior_from: float, areas=None
 ) -> tuple[float, float]:
     """(local area fraction of the grains whose centres lie within ``boundary_width`` [m] of
     the nearest boundary, that of the grains farther than ``interior_from`` [m]): the
-    boundary layer against the interior; NaN for an empty set."""
+    boundary layer against the interior; NaN for an empty set. ``areas`` as for
+    :func:`density_profile`."""
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     distance = boundary_distance(x, y, radius, kind, walls, walls_active)
     ok = (kind == 0) & np.isfinite(areas)
     out = []
@@ -163,15 +189,17 @@ def layer_area_fractions(
 
 
 def area_fraction_cv(
-    x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8
+    x, y, radius, kind, walls, walls_active, nx: int = 4, ny: int = 8, areas=None
 ) -> float:
     """Coefficient of variation (std / mean, ddof 0) of the local area fraction over an
-    ``nx x ny`` grid of the enclosed region (cells without grains left out)."""
+    ``nx x ny`` grid of the enclosed region (cells without grains left out); ``areas`` as
+    for :func:`density_profile`."""
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     radius = np.asarray(radius, float)
     kind = np.asarray(kind)
-    areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
+    if areas is None:
+        areas = voronoi_cell_areas(x, y, kind, walls, walls_active)
     left, right, bottom, top = _enclosed_box(x, kind, walls, walls_active, radius)
     ok = (kind == 0) & np.isfinite(areas)
     ix = np.clip(((x[ok] - left) / (right - left) * nx).astype(int), 0, nx - 1)
