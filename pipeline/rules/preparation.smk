@@ -13,21 +13,12 @@ if PREP:
     preparation_study.validate_block(config)
 
 
+include: "preparation_helpers.smk"
+
+
 wildcard_constraints:
     recipe="|".join(PREP_RECIPES),
     label=r"[a-z0-9_]+",
-
-
-def prep_params(wildcards):
-    return preparation_study.config_blocks(config)
-
-
-def prep_target(wildcards):
-    return preparation_study.target_of(config, wildcards.recipe, wildcards.label)
-
-
-def prep_resource(name, key, default):
-    return PREP.get("resources", {}).get(name, {}).get(key, default)
 
 
 rule preparation_prepare:
