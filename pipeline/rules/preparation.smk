@@ -13,7 +13,7 @@ if PREP:
     preparation_study.validate_block(config)
 
 
-include: "preparation_helpers.smk"
+include: "preparation_functions.smk"
 
 
 wildcard_constraints:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from preparation_helpers import make_specimen, tiny_config
+from preparation_specimen import make_specimen, tiny_config
 from workflow_helpers import ROOT, snakemake
 
 from pipeline.recipes import common, deposition, prepare, prepare_to, ucm

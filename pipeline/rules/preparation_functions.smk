@@ -1,4 +1,4 @@
-# Helpers of the preparation rules (preparation.smk): params and resources from the config.
+# Functions of the preparation rules (preparation.smk): params and resources from the config.
 
 
 def prep_params(wildcards):
