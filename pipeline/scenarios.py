@@ -50,7 +50,7 @@ def _f(x) -> float:
     return float(x)
 
 
-def _servo(config: dict, settings: dict | None = None) -> dict:
+def servo_wall(config: dict, settings: dict | None = None) -> dict:
     """Servo options of a force-controlled wall (docs/scene.md), from ``settings`` or else
     ``config['servo']``."""
     s = settings if settings is not None else config.get("servo", {})
@@ -62,7 +62,7 @@ def _servo(config: dict, settings: dict | None = None) -> dict:
     return out
 
 
-def _rest_stop(hold: dict, after: float = 0.0) -> dict:
+def rest_condition(hold: dict, after: float = 0.0) -> dict:
     """'At rest' stop: kinetic-energy fraction, with min/max stage times shifted by ``after`` s."""
     return {
         "kinetic_energy_fraction": _f(hold["kinetic_energy_fraction"]),
@@ -71,7 +71,7 @@ def _rest_stop(hold: dict, after: float = 0.0) -> dict:
     }
 
 
-def _base_scene(config: dict, seed: int, particles: dict, box: dict, record: dict) -> dict:
+def base_scene(config: dict, seed: int, particles: dict, box: dict, record: dict) -> dict:
     """The parts every scene shares: material, membrane, numerics, record, checkpoint."""
     num = config["numerics"]
     integrator = {"name": num["integrator"]["name"]}
@@ -111,7 +111,7 @@ def loaded_wall(config: dict, wall_model: str | None) -> dict:
     rigid wall of the membrane's inertia per length under p L (``pressure``, STUDY section 8,
     with ``scenarios.wall_model.damping`` [1/s] if given)."""
     if wall_model in (None, "servo"):
-        return _servo(config)
+        return servo_wall(config)
     if wall_model != "pressure":
         raise ValueError(f"unknown wall model {wall_model!r} (servo, pressure)")
     wall = {"mode": "pressure"}
@@ -131,7 +131,7 @@ def membrane_stage(config: dict, settings: dict, wall_model: str | None = None) 
         "membranes": True,
         "pressure": {"time": [0.0, ramp], "value": [0.0, _f(settings["pressure"])]},
         "walls": {"bottom": wall, "top": dict(wall)},
-        "stop": _rest_stop(settings["hold"], after=ramp),
+        "stop": rest_condition(settings["hold"], after=ramp),
     }
 
 
@@ -164,7 +164,7 @@ def compaction_scene(
     }
     if "every_displacement" in config["record"]:  # F(u) at the same resolution for every speed
         record["every_displacement"] = _f(config["record"]["every_displacement"])
-    scene = _base_scene(
+    scene = base_scene(
         config, seed, {"store": str(specimen_store)}, config["specimen"]["box"], record
     )
     if scenario == "walls":
@@ -281,15 +281,15 @@ def biaxial_scene_from_state(
         "snapshot_times": [],
     }
     particles = {"store": str(compacted_store), "group": "final"}
-    scene = _base_scene(config, state.seed, particles, state.box, record)
-    servo = _servo(config, b.get("servo"))
+    scene = base_scene(config, state.seed, particles, state.box, record)
+    servo = servo_wall(config, b.get("servo"))
     isotropic = {"name": "isotropic", "pressure": pressure}
     if membranes:
         isotropic["membranes"] = True
         isotropic["walls"] = {"bottom": dict(servo), "top": dict(servo)}
     else:
         isotropic["walls"] = {side: dict(servo) for side in SIDES}
-    isotropic["stop"] = _rest_stop(b["isotropic_hold"])
+    isotropic["stop"] = rest_condition(b["isotropic_hold"])
     # Each wall moves half the axial shortening; the wall limit (twice that) is only a guard,
     # the stage ends on the axial strain measured from its start.
     moving = {"mode": "velocity", "velocity": speed, "max_displacement": 2.0 * travel}
