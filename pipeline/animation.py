@@ -13,10 +13,22 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
+import imageio_ffmpeg
+import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection, PatchCollection
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from PIL import Image
 
 from pipeline import targets
+from pipeline.figures.common import MM, force_segments
+from solver.read import open_state, snapshot_groups
 
 _RUN = re.compile(r"^(compaction|biaxial)/(walls|membrane|combined)/([vp][0-9.e+-]+)/seed(\d+)$")
 
@@ -87,7 +99,6 @@ def with_snapshot_interval(scene: dict, interval: float | None) -> dict:
 def video_format() -> str:
     """``mp4`` when an H.264 encoder (imageio-ffmpeg's ffmpeg) is there, else ``gif``."""
     try:
-        import imageio_ffmpeg
 
         imageio_ffmpeg.get_ffmpeg_exe()
     except (ImportError, RuntimeError):
@@ -105,7 +116,6 @@ def animation_path(config: dict, run: AnimatedRun, ext: str | None = None) -> st
 def _frames(store: str):
     """(attrs, arrays) of every snapshot of a store in time order, then the final state if
     it is later than the last snapshot."""
-    from solver.read import open_state, snapshot_groups
 
     states = [open_state(store, g) for g in snapshot_groups(store)]
     final = open_state(store, "final")
@@ -122,17 +132,9 @@ def render_frames(store: str, width_px: int = 640, dpi: int = 100, max_force_wid
     """RGB frames (uint8 arrays of one size) of a run store's snapshots: disks coloured by
     speed (m/s, one scale for the run: 0 to its 99th percentile), force network on top,
     walls, and the time, stage and speed scale in the title."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.collections import LineCollection, PatchCollection
-    from matplotlib.colors import Normalize
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Circle
 
-    from pipeline.figures.common import MM, force_segments
 
     states = _frames(store)
     if not states:
@@ -212,14 +214,12 @@ def write_video(frames, path: str, fps: int = 20) -> str:
     """Write RGB frames as mp4 (H.264, yuv420p) or, for a ``.gif`` path, an animated gif.
     Returns the path."""
     if str(path).endswith(".gif"):
-        from PIL import Image
 
         images = [Image.fromarray(f) for f in frames]
         images[0].save(
             path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
         )
         return str(path)
-    import imageio_ffmpeg
 
     height, width = frames[0].shape[:2]
     writer = imageio_ffmpeg.write_frames(
@@ -240,7 +240,6 @@ def write_video(frames, path: str, fps: int = 20) -> str:
 def animate(store: str, path: str, fps: int = 20, width_px: int = 640, dpi: int = 100) -> dict:
     """Render a run store's snapshots to ``path`` (mp4 or gif by its suffix), written under
     a temporary name and renamed; returns the number of frames."""
-    from pathlib import Path
 
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     frames = render_frames(store, width_px=width_px, dpi=dpi)

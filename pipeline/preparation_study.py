@@ -19,10 +19,18 @@ import json
 import math
 from pathlib import Path
 
+import jsonschema
+import matplotlib
+import matplotlib.pyplot as plt
 import pandas as pd
+import yaml
 
-from pipeline import targets
+from pipeline import packing, scenarios, targets
+from pipeline.aggregate import write_table
+from pipeline.biaxial import analyse_store
 from pipeline.recipes import PAPER, RECIPES, has_target
+from pipeline.runs import run
+from pipeline.stores import RunRef, read_series
 
 SCHEMA = Path(__file__).resolve().parent.parent / "config" / "preparation.schema.yaml"
 BLOCKS = (
@@ -41,8 +49,6 @@ BLOCKS = (
 def validate_block(config: dict) -> None:
     """Check ``config['preparation']`` against config/preparation.schema.yaml; a ValueError
     names the field."""
-    import jsonschema
-    import yaml
 
     schema = yaml.safe_load(SCHEMA.read_text())
     errors = sorted(
@@ -108,8 +114,6 @@ def biaxial_paths(config: dict, recipe: str | None = None) -> list[str]:
 def run_biaxial(config: dict, prepared: str, scene_path: str, store_path: str) -> dict:
     """The study's biaxial test (isotropic stage at p, then shear) on a prepared store: side
     walls for the recipes with walls, membranes where the preparation ended with them."""
-    from pipeline import scenarios
-    from pipeline.runs import run
 
     state = scenarios.read_compacted_state(prepared)
     kind = "membrane" if state.membranes else "walls"
@@ -124,8 +128,6 @@ def _ids(path: str) -> dict:
 
 def _prepared_columns(summary: dict) -> dict:
     """Structure of the prepared specimen: homogeneity CV, fabric, coordination number."""
-    from pipeline import packing
-    from pipeline.stores import RunRef, read_series
 
     path = summary["prepared_store"]
     ref = RunRef(path, summary["recipe"], "prepared", math.nan, summary["seed"])
@@ -143,8 +145,6 @@ def _prepared_columns(summary: dict) -> dict:
 
 
 def _profile(summary: dict, ids: dict) -> pd.DataFrame:
-    from pipeline import packing
-    from pipeline.stores import RunRef
 
     path = summary["prepared_store"]
     ref = RunRef(path, summary["recipe"], ids["label"], math.nan, summary["seed"])
@@ -159,7 +159,6 @@ def _profile(summary: dict, ids: dict) -> pd.DataFrame:
 
 def run_tables(summaries: list[str], biaxial: list[str], analysis: dict) -> dict:
     """The preparation tables as frames: runs, summary, profiles, curves."""
-    from pipeline.biaxial import analyse_store
 
     tests = {tuple(_ids(p).values()): p for p in biaxial}
     rows, profiles, curves = [], [], []
@@ -229,7 +228,6 @@ def run_tables(summaries: list[str], biaxial: list[str], analysis: dict) -> dict
 
 
 def write_tables(summaries, biaxial, outputs: dict, analysis: dict) -> None:
-    from pipeline.aggregate import write_table
 
     for name, frame in run_tables(summaries, biaxial, analysis).items():
         write_table(frame, outputs[name])
@@ -238,10 +236,8 @@ def write_tables(summaries, biaxial, outputs: dict, analysis: dict) -> None:
 def write_figures(inputs: dict, outputs: dict, label: str, dpi: int) -> None:
     """Stress ratio and eps_v against eps_a per recipe at one target label (the paper's
     scenarios at what they reach), phi_peak against density per recipe, density profiles."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     runs = pd.read_csv(inputs["runs"])
     curves = pd.read_csv(inputs["curves"])

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import zarr
 
+from solver.read import open_series
 from solver.store import SIDES
 
 
@@ -74,7 +75,6 @@ def open_store(path: str):
 def read_series(path: str) -> pd.DataFrame:
     """The ``series`` group as a frame, one row per record, one column per series (read as
     an xarray Dataset by :func:`solver.read.open_series`)."""
-    from solver.read import open_series
 
     ds = open_series(path)
     return pd.DataFrame({k: np.asarray(ds[k].values, dtype=float) for k in sorted(ds.variables)})

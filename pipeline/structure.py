@@ -31,6 +31,7 @@ SI units: m, m^2; angles in degrees.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import Voronoi, cKDTree
 
 SIDES = ("left", "right", "bottom", "top")
 # the inward normal's axis and direction of each wall
@@ -51,7 +52,6 @@ def voronoi_cell_areas(
     NaN for the membrane particles and for a grain whose cell is not closed. ``reach`` [m]:
     only the grains this close to a wall are mirrored across it (every grain by default; a
     few grain diameters close the cells along the wall and save time on large packings)."""
-    from scipy.spatial import Voronoi
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -104,7 +104,6 @@ def boundary_distance(
 ) -> np.ndarray:
     """Distance [m] of each particle's centre from the nearest boundary: an active wall line
     or the surface of a membrane particle (centre distance minus its radius)."""
-    from scipy.spatial import cKDTree
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)

@@ -20,6 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from pyevtk.vtk import VtkFile, VtkGroup, VtkPolyData
 
 from .read import open_state, snapshot_groups
 
@@ -151,7 +152,6 @@ def _components(values):
 
 def write_vtp(path_stem: str, poly: dict) -> str:
     """Write :func:`state_polydata` output as ``path_stem + '.vtp'``; returns the path."""
-    from pyevtk.vtk import VtkFile, VtkPolyData
 
     def data(values):
         values = np.asarray(values)
@@ -201,7 +201,6 @@ def export_vtk(store, out_dir, name: str | None = None) -> dict:
     ``out_dir``, and ``<name>.pvd`` (name: the store's name without ``.zarr``) listing
     them by time (s). The final state is in the collection unless a snapshot was taken at
     its step. Returns ``{"pvd": path, "files": [paths]}``."""
-    from pyevtk.vtk import VtkGroup
 
     store = Path(store)
     out_dir = Path(out_dir)

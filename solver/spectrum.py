@@ -23,6 +23,8 @@ import time as wallclock
 from math import comb
 
 import numpy as np
+import scipy.sparse as sparse
+from scipy.sparse.linalg import eigsh
 
 from .kernels import integrators
 from .kernels.neighbours import build_neighbour_list
@@ -121,7 +123,6 @@ def packing_spectrum(
     }
     if not eigen:
         return out
-    import scipy.sparse as sparse
 
     keep = np.zeros(3 * n, dtype=np.bool_)
     keep[rows] = True
@@ -156,7 +157,6 @@ def _largest_eigenpair(a, dense_below):
     if size < max(dense_below, 3):
         lam, vec = np.linalg.eigh(a.toarray())
         return float(lam[-1]), vec[:, -1]
-    from scipy.sparse.linalg import eigsh
 
     # a fixed start vector: the same state gives the same answer, bit for bit
     v0 = 1.0 + 0.5 * np.sin(np.arange(size, dtype=np.float64))

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import stops
 from .inputs import SceneError
+from .kernels.neighbours import build_neighbour_list
 from .particle_input import check_particle_arrays
 from .scene import critical_time_step, load_particles, load_scene, membrane_properties
 
@@ -56,7 +57,6 @@ def check_time_step(scene, dt_c, dt_c_reason):
 def _worst_pair_overlap(x, y, radius, kind):
     """(overlap / smaller radius, i, j) of the most overlapping pair (the solver's neighbour
     search with no skin), or (0, -1, -1) when no disks touch."""
-    from .kernels.neighbours import build_neighbour_list
 
     position = np.ascontiguousarray(np.stack([x, y], axis=1))
     start, neighbour, _ = build_neighbour_list(

@@ -8,9 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
+from matplotlib.collections import EllipseCollection
+from matplotlib.ticker import FormatStrFormatter
 
+from pipeline.biaxial import stage_rows
 from pipeline.figures.common import MM, case_label, new_figure, save
 from pipeline.lab import fabric, sweep
+from pipeline.lab.critical_state import csl_void_ratio
+from pipeline.stores import read_attrs, read_series
 
 KN = 1.0e-3  # N/m -> kN/m
 STATES = ("peak", "residual")
@@ -73,7 +79,6 @@ def mohr_envelope(tests: pd.DataFrame, fits: pd.DataFrame, path: str, dpi: int) 
 
 
 def _colours(n: int):
-    from matplotlib import colormaps
 
     cmap = colormaps["viridis"]
     return [cmap(v) for v in np.linspace(0.0, 0.9, max(n, 1))][:n]
@@ -104,7 +109,6 @@ def critical_state_figure(
     overall = line[line["specimens"] == "all"].iloc[0]
     p = np.geomspace(states["p_end"].min() * 0.8, states["p_end"].max() * 1.25, 50)
     if np.isfinite(overall.get("Gamma", np.nan)):
-        from pipeline.lab.critical_state import csl_void_ratio
 
         ax.plot(
             p * KN,
@@ -113,7 +117,6 @@ def critical_state_figure(
             label=f"CSL: e = {overall['Gamma']:.4f} - {overall['lambda']:.4f} ln(p / 1 kN/m)",
         )
     bx.axhline(overall["M"], color="k", lw=1, label=f"M = {overall['M']:.3f}")
-    from matplotlib.ticker import FormatStrFormatter
 
     for axis in (ax, bx):
         axis.set_xscale("log")
@@ -132,7 +135,6 @@ def critical_state_figure(
 
 def _state_snapshots(store: str, eps_peak: float) -> list[tuple[str, float, dict]]:
     """(label, eps_a, snapshot) at eps_a = 0, nearest the peak, and at the end."""
-    from pipeline.stores import read_series
 
     series = read_series(store)
     height0 = _shear_height0(store, series)
@@ -143,8 +145,6 @@ def _state_snapshots(store: str, eps_peak: float) -> list[tuple[str, float, dict
 
 
 def _shear_height0(store: str, series: pd.DataFrame) -> float:
-    from pipeline.biaxial import stage_rows
-    from pipeline.stores import read_attrs
 
     shear = stage_rows(series, read_attrs(store)["stages"])
     return float(shear["wall_top_position"].iloc[0] - shear["wall_bottom_position"].iloc[0])
@@ -225,7 +225,6 @@ def strain_map(
     )
     test = tests[pick].iloc[0]
     d50 = float(test["d50"])
-    from pipeline.stores import read_series
 
     snaps = sweep.shear_snapshots(store, _shear_height0(store, read_series(store)))
     strains = np.array([e for e, _ in snaps])
@@ -257,7 +256,6 @@ def strain_map(
     rotation = np.degrees(field["grain_rotation"])
     limit = float(np.nanpercentile(np.abs(rotation), 98)) or 1.0
     _, _, _, radius = sweep.grain_arrays(snaps[k_peak][1])
-    from matplotlib.collections import EllipseCollection
 
     art = EllipseCollection(
         widths=2 * radius * MM,

@@ -26,12 +26,12 @@ corners of the outline, are left out). The band angle is that maximiser, reporte
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import Delaunay
 
 
 def triangulate(x: np.ndarray, y: np.ndarray, max_edge: float | None = None) -> np.ndarray:
     """Delaunay triangles (k, 3) of the points (x, y) (m); with ``max_edge`` (m), triangles
     with a longer edge are dropped."""
-    from scipy.spatial import Delaunay
 
     points = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
     if points.shape[0] < 3:

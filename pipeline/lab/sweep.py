@@ -13,11 +13,19 @@ Run stores: ``envelope/p{p}/{scenario}/{case}/seed{seed}.zarr`` under the result
 from __future__ import annotations
 
 import copy
+import re
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from pipeline.biaxial import analyse_store
 from pipeline.lab import critical_state, envelope, fabric, localisation
+from pipeline.runs import run
+from pipeline.scenarios import biaxial_scene_from_state, read_compacted_state
+from pipeline.stores import open_store, read_group
+from pipeline.targets import compaction_cases, results_dir
 
 
 # ---- scenes ---------------------------------------------------------------------------------
@@ -39,7 +47,6 @@ def envelope_scene_from_state(
     """Scene of one sweep test (pure): the biaxial scene at ``pressure`` (N/m) with snapshots
     during shear. ``config`` holds the blocks material, membrane, servo, numerics, record,
     biaxial and envelope."""
-    from pipeline.scenarios import biaxial_scene_from_state
 
     if not pressure > 0:
         raise ValueError(f"envelope.pressures: {pressure} N/m must be > 0")
@@ -62,8 +69,6 @@ def run_envelope_test(
     store_path: str,
 ) -> dict:
     """Build the sweep scene from the compacted store and run it."""
-    from pipeline.runs import run
-    from pipeline.scenarios import read_compacted_state
 
     state = read_compacted_state(compacted_store)
     scene = envelope_scene_from_state(config, scenario, compacted_store, state, pressure)
@@ -75,7 +80,6 @@ def shear_snapshots(path: str, height0: float) -> list[tuple[float, dict]]:
     """(eps_a, arrays) of the snapshots from the end of the isotropic stage to the end of
     shear, in step order; eps_a from the top and bottom wall positions and the shear stage's
     starting height ``height0`` (m). The ``final`` state closes the list."""
-    from pipeline.stores import open_store, read_group
 
     root = open_store(path)
     found = []
@@ -200,7 +204,6 @@ def analyse_test(
 ) -> dict:
     """Everything the sweep tables hold for one test store: ``summary`` (one dict), ``curve``
     (stress-strain frame with void ratio), ``fabric`` and ``bands`` (lists of row dicts)."""
-    from pipeline.biaxial import analyse_store
 
     curve, summary = analyse_store(path, residual_fraction, dilatancy_window)
     curve = curve.copy()
@@ -299,7 +302,6 @@ def sweep_cases(config: dict) -> list:
     """The compaction cases (``targets.Case``) of ``envelope.specimens``: each entry names a
     scenario and, for the scenarios that move walls, optionally a speed (m/s; omitted = every
     speed of that scenario)."""
-    from pipeline.targets import compaction_cases
 
     out = []
     for k, entry in enumerate(config["envelope"]["specimens"]):
@@ -324,7 +326,6 @@ def pressure_label(pressure: float) -> str:
 
 def envelope_path(config: dict, pressure: float, scenario: str, case: str, seed: int) -> str:
     """Run store of one sweep test."""
-    from pipeline.targets import results_dir
 
     label = pressure_label(pressure)
     return f"{results_dir(config)}/envelope/{label}/{scenario}/{case}/seed{int(seed)}.zarr"
@@ -342,7 +343,6 @@ def envelope_stores(config: dict) -> list[str]:
 
 def parse_envelope_path(path: str) -> dict:
     """pressure (N/m), scenario, case and seed of a sweep store path."""
-    import re
 
     m = re.search(
         r"p(?P<p>[0-9.e+-]+)[/\\](?P<s>[^/\\]+)[/\\](?P<c>[^/\\]+)[/\\]seed(?P<seed>\d+)\.zarr/?$",
@@ -361,7 +361,6 @@ def sweep_tables(
     threads: int = 1,
 ) -> dict[str, pd.DataFrame]:
     """The sweep's tables (keys: the stems of :data:`ENVELOPE_TABLES`) from its run stores."""
-    from concurrent.futures import ThreadPoolExecutor
 
     def one(path):
         return path, analyse_test(path, settings, residual_fraction, dilatancy_window)
@@ -391,7 +390,6 @@ def sweep_tables(
 
 def write_sweep_tables(tables: dict[str, pd.DataFrame], outputs: dict[str, str]) -> None:
     """Write each table to its output path (csv or parquet by the suffix)."""
-    from pathlib import Path
 
     for key, path in outputs.items():
         Path(path).parent.mkdir(parents=True, exist_ok=True)

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline import scenarios
+from pipeline.runs import run
+from pipeline.stores import read_attrs, read_group, read_series
 
 
 class TargetOutOfReach(RuntimeError):
@@ -76,8 +78,6 @@ def pressure_walls(config: dict, sides=scenarios.SIDES) -> dict:
 def run_store(scene_dict: dict, store: str) -> dict:
     """Run ``scene_dict`` into ``store`` (its scene file beside it) unless that store already
     exists (a finished run: a rerun of the job reuses it); returns the store's attrs."""
-    from pipeline.runs import run
-    from pipeline.stores import read_attrs
 
     if not os.path.isdir(store):
         run(scene_dict, store[: -len(".zarr")] + ".yaml", store)
@@ -87,7 +87,6 @@ def run_store(scene_dict: dict, store: str) -> dict:
 def final_particles(store: str) -> dict:
     """The ``final`` group of a run store as inline-particle arrays (grains only) and the
     last wall positions (box, m)."""
-    from pipeline.stores import read_group
 
     final = read_group(store, "final")
     kind = np.asarray(final.get("kind", np.zeros(len(final["x"]), dtype=int)))
@@ -121,7 +120,6 @@ def isotropic_scene(config: dict, store: str) -> dict:
 
 def last_area_fraction(store: str) -> float:
     """Area fraction of the last record of a run store."""
-    from pipeline.stores import read_series
 
     return float(read_series(store)["area_fraction"].iloc[-1])
 
@@ -142,7 +140,6 @@ class Trial:
 
 def prepare_once(recipe, config, control, seed, specimen_store, work_dir) -> Trial:
     """Run ``recipe`` at ``control`` into ``work_dir``, then the isotropic stage at p."""
-    from pipeline.stores import read_attrs
 
     os.makedirs(work_dir, exist_ok=True)
     stores, extra = recipe(config, control, seed, specimen_store, work_dir)

@@ -18,6 +18,7 @@ import os
 import numpy as np
 
 from pipeline.recipes import common
+from solver.specimen import place_disks, read_specimen_store
 
 CONTROL = "preparation_friction"
 SLOPE = -10.0  # guess of d(control) / d(area fraction): the second try
@@ -34,7 +35,6 @@ def first_control(config: dict, target: float) -> float:
 
 def column(config: dict, radius, seed: int) -> tuple:
     """Centres (x, y) [m] of the grains placed at random in the column and its box."""
-    from solver.specimen import place_disks
 
     s = config["preparation"]["deposition"]
     box = {k: float(v) for k, v in config["specimen"]["box"].items()}
@@ -49,7 +49,6 @@ def column(config: dict, radius, seed: int) -> tuple:
 
 def run(config, control, seed, specimen_store, work_dir):
     """Deposition at friction ``control``, then the top wall servoed to p under gravity."""
-    from solver.specimen import read_specimen_store
 
     s = config["preparation"]["deposition"]
     g = float(s["gravity"])

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 
 from pipeline import scenarios
+from pipeline.recipes.common import run_store
 
 
 def recipe(scenario: str):
@@ -23,7 +24,6 @@ def recipe(scenario: str):
         scene = scenarios.compaction_scene(config, scenario, speed, seed, specimen_store)
         scene["record"]["snapshot_displacements"] = []
         store = os.path.join(work_dir, f"{scenario}.zarr")
-        from pipeline.recipes.common import run_store
 
         run_store(scene, store)
         return [store], {"scenario": scenario, "speed": speed}

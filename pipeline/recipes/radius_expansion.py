@@ -18,6 +18,7 @@ import numpy as np
 
 from pipeline.recipes import common
 from pipeline.scenarios import mass_median_diameter
+from solver.specimen import read_specimen_store
 
 CONTROL = "growth_area_fraction"
 SLOPE = 1.0  # guess of d(control) / d(area fraction): the second try
@@ -46,7 +47,6 @@ def first_control(config: dict, target: float) -> float:
 
 def run(config, control, seed, specimen_store, work_dir):
     """Growth to area fraction ``control`` and relaxation; returns ([store], info)."""
-    from solver.specimen import read_specimen_store
 
     s = config["preparation"]["radius_expansion"]
     spec = read_specimen_store(specimen_store)

@@ -29,6 +29,7 @@ import os
 import numpy as np
 
 from pipeline.recipes import common
+from solver.specimen import place_disks, read_specimen_store
 
 CONTROL = "plate_area_fraction"
 SLOPE = 1.0  # guess of d(control) / d(area fraction): the second try
@@ -79,7 +80,6 @@ def recipe(criterion: str):
     """The UCM recipe with the ``linear`` or ``nonlinear`` criterion."""
 
     def run(config, control, seed, specimen_store, work_dir):
-        from solver.specimen import place_disks, read_specimen_store
 
         s = config["preparation"]["ucm"]
         n_layers = int(s["layers"])
