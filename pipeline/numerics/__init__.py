@@ -33,8 +33,10 @@ module        owns
 theory        the integrator labels, closed forms of one contact, spectral radius, stability
               limits of a scene's single-contact modes
 metrics       error metrics: relative error, F(u) curves and their difference, pairwise spread
-study         what both studies share: the config slice of their jobs, the time steps, timed
-              solver runs, plain values for YAML/JSON
+study         what both studies read from the config (no solver run: the rules import it):
+              the config slice of their jobs, the cases, the specimens, the time steps;
+              plain values for YAML/JSON
+runs          the solver runs: loading the compiled kernels, timed runs into a store
 micro         the two-disk collision and the oblique wall impact against the closed forms
 accuracy      sweep, reference, spread, the macroscopic errors and the recommendation
 stability     the cases, their specimens, running and classifying cells, stability limits

@@ -22,14 +22,13 @@ from pipeline.numerics.metrics import (
     pairwise_spread,
     relative_error,
 )
+from pipeline.numerics.runs import run_timed, warm_up
 from pipeline.numerics.study import (
     finite_or_none,
     plain,
-    run_timed,
     safe_label,
     time_step_label,
     time_step_list,
-    warm_up,
 )
 from pipeline.numerics.theory import contact_modes, integrator_scene, theory_limit
 from pipeline.scenarios import (
@@ -48,19 +47,6 @@ MACRO_METRICS = ("force_curve", "final_force", "jamming_area_fraction", "final_a
 # the metrics the recommendation is judged on (final_area_fraction is set by the walls in
 # scenario 1, so its error is zero by construction; it is reported, not judged)
 JUDGED_MACRO = ("force_curve", "final_force", "jamming_area_fraction")
-
-
-def accuracy_specimen_params(config: dict, seed: int) -> dict:
-    """Arguments of ``pipeline.runs.make_specimen`` for one accuracy specimen."""
-    geo = accuracy_geometry(config)
-    return {
-        "seed": int(seed),
-        "n": int(config["numerics_study"]["accuracy"]["macro"]["n"]),
-        "box": geo["box"],
-        "grading": config["specimen"].get("grading"),
-        "density": float(config["material"]["density"]),
-        "thickness": float(config["material"]["thickness"]),
-    }
 
 
 def run_sweep(config: dict, specimen_store: str, integrator: str, out_dir: str) -> pd.DataFrame:

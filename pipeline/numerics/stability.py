@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pipeline.numerics.study import warm_up
+from pipeline.numerics.runs import warm_up
+from pipeline.numerics.study import stability_cases
 from pipeline.numerics.theory import contact_modes, theory_limit
 from pipeline.scenarios import scene_dt_c, stability_scene
 from pipeline.stores import read_attrs, read_group, read_series
@@ -23,16 +24,6 @@ from solver import SceneError, UnstableRunError, run_scene
 from solver.scene import load_scene
 from solver.specimen import generate_specimen, place_disks
 from solver.store import CORE_SERIES, SIDES, STATE_FLOAT_ARRAYS
-
-
-def stability_cases(config: dict) -> dict:
-    """The stability cases of the config by name (``numerics_study.stability.cases``)."""
-    cases = {}
-    for case in config["numerics_study"]["stability"]["cases"]:
-        if case["name"] in cases:
-            raise ValueError(f"numerics_study.stability.cases: {case['name']!r} twice")
-        cases[case["name"]] = {k: v for k, v in case.items() if k != "name"}
-    return cases
 
 
 def stability_specimen(config: dict, case: dict, seed: int) -> dict:

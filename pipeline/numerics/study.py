@@ -1,19 +1,18 @@
-"""What both numerics studies share: the part of the config their jobs read, the time steps
-of a sweep, timed solver runs, and plain values for YAML and JSON.
+"""What both numerics studies read from the config, without running anything: the part of
+the config their jobs get, the stability cases, the accuracy specimens, the time steps of a
+sweep; and plain values for YAML and JSON. The rules import this module when the workflow is
+parsed.
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from pipeline.numerics.theory import integrator_scene
-from pipeline.stores import read_attrs
-from solver import Simulation, UnstableRunError, run_scene
+from pipeline.scenarios import accuracy_geometry
 
 
 def time_step_label(fraction: float | None = None, seconds: float | None = None) -> str:
@@ -57,50 +56,26 @@ def study_config(config: dict, part: str) -> dict:
     return out
 
 
-def warm_up() -> None:
-    """Load the solver's compiled kernels (numba cache) so that no timed run pays for it."""
-    scene = {
-        "particles": {"x": [0.0, 1.1e-3], "y": [0.0, 0.0], "radius": [5e-4, 5e-4]},
-        "material": {
-            "density": 2600.0,
-            "normal_stiffness": 1.5e6,
-            "tangential_stiffness": 1e6,
-            "friction": {"particle_particle": 0.5},
-        },
-        "box": {"left": -0.01, "right": 0.01, "bottom": -0.01, "top": 0.01},
-        "integrator": {"name": "verlet"},
-        "time_step": 1e-6,
-        "progress": "none",
-        "stages": [{"name": "s", "stop": {"time": 1e-5}}],
-    }
-    for integ in ("verlet", "gear5_316"):
-        scene["integrator"] = integrator_scene(integ)
-        sim = Simulation(scene)
-        sim.start()
-        sim.run()
+def stability_cases(config: dict) -> dict:
+    """The stability cases of the config by name (``numerics_study.stability.cases``)."""
+    cases = {}
+    for case in config["numerics_study"]["stability"]["cases"]:
+        if case["name"] in cases:
+            raise ValueError(f"numerics_study.stability.cases: {case['name']!r} twice")
+        cases[case["name"]] = {k: v for k, v in case.items() if k != "name"}
+    return cases
 
 
-def run_timed(scene: dict, store: str, repeats: int = 1) -> dict:
-    """Run a scene into ``store`` ``repeats`` times (runs are deterministic) and return the
-    summary with the smallest ``wall_clock_s`` (status 'stopped' and the reason on a guard
-    stop). The store holds the last run."""
-    best = None
-    for _ in range(max(1, int(repeats))):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                summary = run_scene(scene, store, resume=False, progress="none")
-            except UnstableRunError:
-                summary = read_attrs(store)
-        if best is None or summary["wall_clock_s"] < best["wall_clock_s"]:
-            best = summary
-        if summary.get("status") != "completed":
-            break
+def accuracy_specimen_params(config: dict, seed: int) -> dict:
+    """Arguments of ``pipeline.runs.make_specimen`` for one accuracy specimen."""
+    geo = accuracy_geometry(config)
     return {
-        "status": best["status"],
-        "stop_reason": best.get("stop_reason"),
-        "steps": int(best["steps"]),
-        "wall_clock_s": float(best["wall_clock_s"]),
+        "seed": int(seed),
+        "n": int(config["numerics_study"]["accuracy"]["macro"]["n"]),
+        "box": geo["box"],
+        "grading": config["specimen"].get("grading"),
+        "density": float(config["material"]["density"]),
+        "thickness": float(config["material"]["thickness"]),
     }
 
 

@@ -2,8 +2,6 @@
 # then those of the numerics studies (last section). The logic lives in pipeline/targets.py,
 # pipeline/scenarios.py and pipeline/numerics/; these are thin adapters.
 from pipeline import scenarios, targets
-from pipeline.numerics import accuracy as numerics_accuracy
-from pipeline.numerics import stability as numerics_stability
 from pipeline.numerics import study as numerics_study
 from pipeline.numerics import theory as numerics_theory
 
@@ -235,7 +233,7 @@ def accuracy_servo_times(wildcards):
 
 
 def stability_inputs(wildcards):
-    cases = numerics_stability.stability_cases(config)
+    cases = numerics_study.stability_cases(config)
     return [f"{NUM}/stability/{name}.csv" for name in cases]
 
 
@@ -251,7 +249,7 @@ def first_accuracy_specimen(wildcards):
 
 def accuracy_specimen_params(wildcards):
     """Arguments of pipeline.runs.make_specimen for one accuracy specimen."""
-    return numerics_accuracy.accuracy_specimen_params(config, int(wildcards.seed))
+    return numerics_study.accuracy_specimen_params(config, int(wildcards.seed))
 
 
 def accuracy_specimen_of_seed(wildcards):

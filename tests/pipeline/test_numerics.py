@@ -326,4 +326,4 @@ def test_numerics_study_block_is_validated(study_config):
     with pytest.raises(WorkflowError, match="euler"):
         validate(bad, SCHEMA)
     names = [c["name"] for c in study_config["numerics_study"]["stability"]["cases"]]
-    assert list(stability.stability_cases(study_config)) == names
+    assert list(study.stability_cases(study_config)) == names
