@@ -13,6 +13,7 @@ import pytest
 from workflow_helpers import HERE, ROOT, load_config, snakemake
 
 from pipeline import targets
+from pipeline.numerics import study as numerics_study
 
 
 def _jobs(output: str) -> dict[str, int]:
@@ -46,7 +47,7 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "accuracy_reference": 1,
         "accuracy_spread": n_accuracy_seeds,
         "accuracy": 1,
-        "stability_case": len(study.stability_cases(config)),
+        "stability_case": len(numerics_study.stability_cases(config)),
         "stability": 1,
     }
     expected = {
