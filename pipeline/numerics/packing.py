@@ -15,7 +15,7 @@ import os
 import numpy as np
 import pandas as pd
 
-from pipeline.numerics.study import run_timed
+from pipeline.numerics.runs import run_timed
 from pipeline.numerics.theory import integrator_scene
 from pipeline.scenarios import accuracy_scene
 from pipeline.stores import read_attrs

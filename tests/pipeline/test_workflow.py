@@ -13,7 +13,7 @@ import pytest
 from workflow_helpers import HERE, ROOT, load_config, snakemake
 
 from pipeline import animation, targets
-from pipeline.numerics import stability
+from pipeline.numerics import study as numerics_study
 
 
 def _jobs(output: str) -> dict[str, int]:
@@ -50,7 +50,7 @@ def test_dry_run_plans_the_whole_study(tmp_path):
         "accuracy_spread": n_accuracy_seeds,
         "accuracy_tables": 1,
         "accuracy_figure": 1,
-        "stability_case": len(stability.stability_cases(config)),
+        "stability_case": len(numerics_study.stability_cases(config)),
         "stability_tables": 1,
         "stability_figure": 1,
     }
