@@ -23,7 +23,8 @@ import numpy as np
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from pipeline import scenarios, targets
+from pipeline import animation, scenarios, targets
+from pipeline.lab import sweep
 from solver.grading import parse_grading
 from solver.inputs import (
     InputFileError,
@@ -188,6 +189,33 @@ def cross_field_errors(config: dict) -> list[str]:
     for seed in config["scenarios"].get("wall_model", {}).get("compare_seeds", []):
         if int(seed) not in seeds:
             errors.append(f"scenarios.wall_model.compare_seeds: {seed} is not one of seeds {seeds}")
+    try:
+        animation.animated_runs(config)
+    except ValueError as err:
+        errors.append(str(err))
+    if "envelope" in config:
+        errors += envelope_errors(config)
+    return errors
+
+
+def envelope_errors(config: dict) -> list[str]:
+    """Cross-field checks of the element tests' ``envelope`` block: the strain maps' pressure
+    among the swept ones, the snapshot strains within the shear, the specimens among the
+    compaction cases."""
+    env = config["envelope"]
+    errors = []
+    if not any(abs(float(env["map_pressure"]) - float(p)) <= 1e-9 for p in env["pressures"]):
+        errors.append(
+            f"envelope.map_pressure = {env['map_pressure']} N/m is not one of "
+            f"envelope.pressures {env['pressures']}"
+        )
+    try:
+        sweep.snapshot_strains(
+            float(env["snapshot_strain_step"]), float(config["biaxial"]["max_axial_strain"])
+        )
+        sweep.sweep_cases(config)
+    except ValueError as err:
+        errors.append(str(err))
     return errors
 
 

@@ -305,7 +305,8 @@ def sweep_cases(config: dict) -> list:
 
     out = []
     for k, entry in enumerate(config["envelope"]["specimens"]):
-        cases = compaction_cases(config, entry["scenario"])
+        # the sweep tests the study's default wall model; a compared model is not swept
+        cases = [c for c in compaction_cases(config, entry["scenario"]) if not c.compared]
         if "speed" in entry:
             want = float(entry["speed"])
             cases = [c for c in cases if c.speed is not None and abs(c.speed - want) <= 1e-12]

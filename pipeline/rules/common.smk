@@ -268,26 +268,6 @@ from pipeline.lab import sweep as _sweep
 from pipeline.lab import size as _size
 
 
-def _check_envelope():
-    """Cross-field checks of the envelope block; a clear error before any job."""
-    env = config["envelope"]
-    errors = []
-    if not any(abs(float(env["map_pressure"]) - float(p)) <= 1e-9 for p in env["pressures"]):
-        errors.append(
-            f"envelope.map_pressure = {env['map_pressure']} N/m is not one of "
-            f"envelope.pressures {env['pressures']}"
-        )
-    try:
-        _sweep.snapshot_strains(
-            float(env["snapshot_strain_step"]), float(config["biaxial"]["max_axial_strain"])
-        )
-        _sweep.sweep_cases(config)
-    except ValueError as err:
-        errors.append(str(err))
-    if errors:
-        raise ValueError("invalid config:\n  " + "\n  ".join(errors))
-
-
 def envelope_figure_names():
     """Figure file name -> caption stem of rule envelope_figures."""
     names = {
@@ -411,8 +391,6 @@ def size_precision(wildcards):
     return float(config["size_effect"]["precision_deg"])
 
 
-if "envelope" in config:
-    _check_envelope()
 if "size_effect" in config:
     size_case()
     SIZE_R = size_config()["results_dir"]

@@ -43,7 +43,10 @@ def test_killing_the_workflow_ends_its_solver_job(tmp_path):
     results = tmp_path / "results"
     slow = tmp_path / "slow.yaml"
     # a wall speed of 1 mm/s: the compaction to 1 mm takes 1 s of simulated time (minutes)
-    slow.write_text("scenarios:\n  walls:\n    speeds: [0.05, 0.001]\n")
+    slow.write_text(
+        "scenarios:\n  walls:\n    speeds: [0.05, 0.001]\n"
+        "animations: {fps: 10, width_px: 320, dpi: 80, runs: []}\n"
+    )
     target = results / "compaction" / "walls" / "v0.001" / "seed0.zarr"
     exe = Path(sys.executable).with_name("snakemake")
     env = dict(os.environ)
