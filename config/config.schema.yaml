@@ -145,7 +145,10 @@ properties:
         properties:
           name: {enum: [verlet, gear5]}
           alpha0: {enum: [0.1875, 0.15]}
-      time_step: {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}    # s
+      time_step:    # s, or auto: from the packing's highest mode (docs/numerics.md)
+        oneOf:
+          - {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}
+          - {const: auto}
       allow_large_time_step: {type: boolean}
       neighbour_skin: {type: number, exclusiveMinimum: 0, maximum: 1.0}  # m
       guards:

@@ -47,7 +47,7 @@ numerics:
   # steps than the paper.
   # For the paper's exact setting: {name: gear5, alpha0: 0.1875} and 1.0e-7.
   integrator: {name: verlet}
-  time_step: 2.0e-6           # s
+  time_step: 2.0e-6           # s, or auto: safety x the packing's own limit (docs/numerics.md)
   allow_large_time_step: false
   neighbour_skin: 1.0e-4      # m
   guards: {max_overlap_fraction: 0.5, energy_growth_fraction: 0.2}

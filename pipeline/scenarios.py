@@ -85,7 +85,7 @@ def base_scene(config: dict, seed: int, particles: dict, box: dict, record: dict
         "gravity": [0.0, 0.0],
         "membrane": {k: _f(v) for k, v in config["membrane"].items()},
         "integrator": integrator,
-        "time_step": _f(num["time_step"]),
+        "time_step": "auto" if num["time_step"] == "auto" else _f(num["time_step"]),
         "allow_large_time_step": bool(num["allow_large_time_step"]),
         "neighbour": {"skin": _f(num["neighbour_skin"])},
         "guards": _guards(config),

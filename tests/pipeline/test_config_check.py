@@ -171,3 +171,14 @@ def test_no_stage_of_the_study_is_unbounded(name, request):
         for stage in load_scene(scene)["stages"]:
             stop = stage["stop"]
             assert {"time", "max_time", "max_steps"} & stop.keys(), (label, stage["name"])
+
+
+def test_time_step_auto_reaches_every_scene_and_passes_the_solver_checks(quick_config):
+    """``numerics.time_step: auto`` (config/quick_auto.yaml) is handed to every study scene
+    as ``auto`` and the solver accepts each of them; a string other than auto is refused by
+    the schema (tests/pipeline/test_config.py checks the schema as a whole)."""
+    config = copy.deepcopy(quick_config)
+    config["numerics"]["time_step"] = "auto"
+    check_values(config)
+    scenes = [scene for _, scene in study_scenes(config)]
+    assert scenes and all(scene["time_step"] == "auto" for scene in scenes)

@@ -1,0 +1,2 @@
+numerics:
+  time_step: auto
