@@ -146,9 +146,7 @@ properties:
           name: {enum: [verlet, gear5]}
           alpha0: {enum: [0.1875, 0.15]}
       time_step:    # s, or auto: from the packing's highest mode (docs/numerics.md)
-        oneOf:
-          - {type: number, exclusiveMinimum: 0, maximum: 1.0e-2}
-          - {const: auto}
+        {type: [number, string], exclusiveMinimum: 0, maximum: 1.0e-2, pattern: "^auto$"}
       allow_large_time_step: {type: boolean}
       neighbour_skin: {type: number, exclusiveMinimum: 0, maximum: 1.0}  # m
       guards:
