@@ -222,24 +222,25 @@ def step_matrix(integrator, h, zeta, alpha0=3.0 / 16.0):
 
 
 @functools.lru_cache(maxsize=4096)
-def stable_omega_dt(integrator, zeta=0.0, alpha0=3.0 / 16.0):
+def stable_omega_dt(integrator, zeta=0.0, alpha0=3.0 / 16.0, bound=1.0 + 1e-9):
     """Largest w dt [-] below which the integrator's spectral radius on a damped oscillator
-    (damping ratio ``zeta``) stays at most 1 + 1e-9: on a grid of 0.002 up to 8, refined by
-    bisection; ``inf`` if bounded up to 8. Verlet undamped: 2; Gear-5 (3/16): 0.313."""
+    (damping ratio ``zeta``) stays at most ``bound`` (default 1 + 1e-9: bounded; a growth
+    allowed per step otherwise): on a grid of 0.002 up to 8, refined by bisection; ``inf`` if
+    bounded up to 8. Verlet undamped: 2; Gear-5 (3/16): 0.313."""
 
     def radius(h):
         m = step_matrix(integrator, h, zeta, alpha0)
         return np.max(np.abs(np.linalg.eigvals(m)), axis=-1)
 
     grid = np.arange(1, 4001) * 0.002
-    bad = np.nonzero(radius(grid) > 1.0 + 1e-9)[0]
+    bad = np.nonzero(radius(grid) > bound)[0]
     if bad.size == 0:
         return math.inf
     hi = float(grid[bad[0]])
     lo = hi - 0.002
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if radius(mid) > 1.0 + 1e-9:
+        if radius(mid) > bound:
             hi = mid
         else:
             lo = mid

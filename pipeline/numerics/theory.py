@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.scene import membrane_properties
-from solver.spectrum import step_matrix
+from solver.spectrum import stable_omega_dt, step_matrix
 
 INTEGRATORS = {
     "verlet": {"name": "verlet"},
@@ -145,19 +145,8 @@ def stability_limit(
     refined by bisection; ``inf`` if bounded up to w dt = 8.
     """
     bound = 1.0 + 1e-9 if growth is None else float(growth) ** (1.0 / float(steps))
-    grid = np.arange(1, 4001) * 0.002
-    bad = np.nonzero(spectral_radius(integrator, grid, float(zeta)) > bound)[0]
-    if bad.size == 0:
-        return math.inf
-    hi = float(grid[bad[0]])
-    lo = hi - 0.002
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if spectral_radius(integrator, mid, float(zeta)) > bound:
-            hi = mid
-        else:
-            lo = mid
-    return lo
+    spec = integrator_scene(integrator)
+    return stable_omega_dt(spec["name"], float(zeta), spec.get("alpha0", 3.0 / 16.0), bound)
 
 
 def contact_modes(scene: dict, radius: np.ndarray, kind: np.ndarray) -> list[dict]:
